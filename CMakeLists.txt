@@ -1,0 +1,49 @@
+cmake_minimum_required(VERSION 3.18)
+project(actioncache VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+# The engine (model backend, projection, sampler) builds without gRPC so it
+# can be compiled on its own against another LibTorch; the services need it.
+option(ACTIONCACHE_BUILD_SERVICES "Build the gRPC services, client and CLI" ON)
+option(ACTIONCACHE_BUILD_TESTS "Build the tests" ON)
+option(ACTIONCACHE_BUILD_BENCH "Build the benchmarks" ON)
+
+add_compile_options(-Wall -Wextra)
+
+find_package(absl REQUIRED)
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
+find_package(spdlog REQUIRED)
+
+if(ACTIONCACHE_BUILD_SERVICES)
+  find_package(Protobuf REQUIRED)
+  find_package(gRPC CONFIG REQUIRED)
+endif()
+
+if(ACTIONCACHE_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+  include(GoogleTest)
+endif()
+
+add_subdirectory(common)
+add_subdirectory(cache_service)
+if(ACTIONCACHE_BUILD_SERVICES)
+  add_subdirectory(proto)
+  add_subdirectory(client)
+endif()
+if(ACTIONCACHE_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+if(ACTIONCACHE_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,31 @@
+# ac_cache: the cache library (namespaces, exact top-1 index, replacement
+# policies, pending buffers, durable SQLite store). Embeddable: no gRPC.
+add_library(ac_cache
+  src/types.cc
+  src/ordered_policy.cc
+  src/random_policy.cc
+  src/flat_index.cc
+  src/scan_kernels.cc
+  src/sqlite_store.cc
+  src/checkpoint_codec.cc
+  src/namespace_state.cc
+  src/namespace_decide.cc
+  src/cache_impl.cc)
+target_include_directories(ac_cache
+  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(ac_cache
+  PUBLIC ac_common absl::status absl::statusor absl::synchronization
+         absl::time absl::flat_hash_map absl::strings
+  PRIVATE PkgConfig::SQLITE3 spdlog::spdlog)
+
+if(ACTIONCACHE_BUILD_SERVICES)
+  add_subdirectory(grpc)
+  add_executable(cache_service main.cc)
+  target_link_libraries(cache_service PRIVATE ac_cache_grpc ac_rpc
+    absl::flags absl::flags_parse absl::flags_usage absl::flags_usage_internal spdlog::spdlog)
+endif()
+
+# Vectorised reductions in the scan kernels (no OpenMP runtime needed).
+set_source_files_properties(src/scan_kernels.cc PROPERTIES
+  COMPILE_OPTIONS "-O3;-fopenmp-simd")

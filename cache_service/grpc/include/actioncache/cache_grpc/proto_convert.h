@@ -1,0 +1,33 @@
+// Conversions between actioncache.v1 cache messages and cache:: types.
+#ifndef ACTIONCACHE_CACHE_GRPC_PROTO_CONVERT_H_
+#define ACTIONCACHE_CACHE_GRPC_PROTO_CONVERT_H_
+
+#include "absl/status/statusor.h"
+#include "actioncache/cache/types.h"
+#include "actioncache/v1/cache_service.pb.h"
+
+namespace actioncache::cache_grpc {
+
+absl::StatusOr<cache::NamespaceConfig> FromProto(
+    const v1::NamespaceConfig& proto);
+void ToProto(const cache::NamespaceConfig& config, v1::NamespaceConfig* out);
+void ToProto(const cache::NamespaceInfo& info, v1::Namespace* out);
+absl::StatusOr<cache::NamespaceInfo> FromProto(const v1::Namespace& proto);
+
+cache::LookupOptions FromProto(const v1::LookupOptions& proto);
+void ToProto(const cache::LookupOptions& options, v1::LookupOptions* out);
+void ToProto(const cache::LookupResult& result,
+             const std::vector<int64_t>& value_shape,
+             v1::LookupResponse* out);
+absl::StatusOr<cache::LookupResult> FromProto(const v1::LookupResponse& proto);
+void ToProto(const cache::NamespaceStats& stats, v1::NamespaceStats* out);
+cache::NamespaceStats FromProto(const v1::NamespaceStats& proto);
+void ToProto(const cache::EpisodeInfo& info, v1::Episode* out);
+cache::EpisodeInfo FromProto(const v1::Episode& proto);
+
+cache::PolicyKind FromProto(v1::ReplacementPolicy policy);
+v1::ReplacementPolicy ToProto(cache::PolicyKind kind);
+
+}  // namespace actioncache::cache_grpc
+
+#endif  // ACTIONCACHE_CACHE_GRPC_PROTO_CONVERT_H_

@@ -1,0 +1,241 @@
+#include "actioncache/cache_grpc/cache_service_impl.h"
+
+#include "absl/strings/str_cat.h"
+#include "actioncache/cache_grpc/proto_convert.h"
+#include "actioncache/common/status_macros.h"
+#include "actioncache/rpc/status.h"
+#include "actioncache/rpc/tensor_codec.h"
+
+namespace actioncache::cache_grpc {
+namespace {
+
+std::vector<int64_t> KeyShape(const cache::NamespaceInfo& info) {
+  return {info.config.key_dim};
+}
+
+absl::StatusOr<std::vector<float>> DecodeKey(const v1::Tensor& key,
+                                             const cache::NamespaceInfo& info) {
+  return rpc::DecodeFloat32("key", key, KeyShape(info));
+}
+
+}  // namespace
+
+CacheServiceImpl::CacheServiceImpl(const CacheServiceOptions& options)
+    : options_(options),
+      pool_(std::make_unique<ThreadPool>(std::max(1, options.io_threads))) {}
+
+CacheServiceImpl::~CacheServiceImpl() = default;
+
+void CacheServiceImpl::SetCache(cache::Cache* cache) { cache_.store(cache); }
+
+void CacheServiceImpl::StartDraining() { draining_.store(true); }
+
+absl::Status CacheServiceImpl::Run(grpc::CallbackServerContext* ctx,
+                                   const Handler& fn) {
+  cache::Cache* cache = cache_.load();
+  if (cache == nullptr) {
+    return absl::UnavailableError("cache service is recovering");
+  }
+  if (draining_.load()) {
+    return absl::UnavailableError("cache service is shutting down");
+  }
+  if (ctx->IsCancelled() ||
+      ctx->deadline() < std::chrono::system_clock::now()) {
+    return absl::DeadlineExceededError("deadline passed before the call ran");
+  }
+  return fn(*cache);
+}
+
+grpc::ServerUnaryReactor* CacheServiceImpl::Inline(
+    grpc::CallbackServerContext* ctx, Handler fn) {
+  grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+  reactor->Finish(rpc::ToGrpcStatus(Run(ctx, fn)));
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* CacheServiceImpl::Offload(
+    grpc::CallbackServerContext* ctx, Handler fn) {
+  grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+  pool_->Schedule([this, ctx, reactor, fn = std::move(fn)] {
+    reactor->Finish(rpc::ToGrpcStatus(Run(ctx, fn)));
+  });
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* CacheServiceImpl::CreateNamespace(
+    grpc::CallbackServerContext* ctx, const v1::CreateNamespaceRequest* req,
+    v1::Namespace* resp) {
+  return Offload(ctx, [req, resp](cache::Cache& c) -> absl::Status {
+    ASSIGN_OR_RETURN(cache::NamespaceConfig config, FromProto(req->config()));
+    ASSIGN_OR_RETURN(cache::NamespaceInfo info,
+                     c.CreateNamespace(req->name(), config));
+    ToProto(info, resp);
+    return absl::OkStatus();
+  });
+}
+
+grpc::ServerUnaryReactor* CacheServiceImpl::GetNamespace(
+    grpc::CallbackServerContext* ctx, const v1::GetNamespaceRequest* req,
+    v1::Namespace* resp) {
+  return Inline(ctx, [req, resp](cache::Cache& c) -> absl::Status {
+    ASSIGN_OR_RETURN(cache::NamespaceInfo info, c.GetNamespace(req->name()));
+    ToProto(info, resp);
+    return absl::OkStatus();
+  });
+}
+
+grpc::ServerUnaryReactor* CacheServiceImpl::ListNamespaces(
+    grpc::CallbackServerContext* ctx, const v1::ListNamespacesRequest*,
+    v1::ListNamespacesResponse* resp) {
+  return Inline(ctx, [resp](cache::Cache& c) -> absl::Status {
+    ASSIGN_OR_RETURN(std::vector<cache::NamespaceInfo> all,
+                     c.ListNamespaces());
+    for (const auto& info : all) ToProto(info, resp->add_namespaces());
+    return absl::OkStatus();
+  });
+}
+
+grpc::ServerUnaryReactor* CacheServiceImpl::UpdateNamespace(
+    grpc::CallbackServerContext* ctx, const v1::UpdateNamespaceRequest* req,
+    v1::Namespace* resp) {
+  return Offload(ctx, [req, resp](cache::Cache& c) -> absl::Status {
+    cache::NamespaceUpdate u;
+    if (req->has_default_t_hit()) u.default_t_hit = req->default_t_hit();
+    if (req->has_read_only()) u.read_only = req->read_only();
+    if (req->has_capacity()) u.capacity = req->capacity();
+    ASSIGN_OR_RETURN(cache::NamespaceInfo info,
+                     c.UpdateNamespace(req->name(), u));
+    ToProto(info, resp);
+    return absl::OkStatus();
+  });
+}
+
+grpc::ServerUnaryReactor* CacheServiceImpl::DropNamespace(
+    grpc::CallbackServerContext* ctx, const v1::DropNamespaceRequest* req,
+    v1::DropNamespaceResponse* resp) {
+  return Offload(ctx, [req, resp](cache::Cache& c) -> absl::Status {
+    ASSIGN_OR_RETURN(int64_t dropped, c.DropNamespace(req->name()));
+    resp->set_entries_dropped(dropped);
+    return absl::OkStatus();
+  });
+}
+
+grpc::ServerUnaryReactor* CacheServiceImpl::Lookup(
+    grpc::CallbackServerContext* ctx, const v1::LookupRequest* req,
+    v1::LookupResponse* resp) {
+  return Inline(ctx, [req, resp](cache::Cache& c) -> absl::Status {
+    ASSIGN_OR_RETURN(cache::NamespaceInfo info,
+                     c.GetNamespace(req->namespace_name()));
+    ASSIGN_OR_RETURN(std::vector<float> key, DecodeKey(req->key(), info));
+    ASSIGN_OR_RETURN(
+        cache::LookupResult r,
+        c.Lookup(req->namespace_name(), req->key_space_fingerprint(), key,
+                 FromProto(req->options())));
+    ToProto(r, info.config.FullValueShape(), resp);
+    return absl::OkStatus();
+  });
+}
+
+grpc::ServerUnaryReactor* CacheServiceImpl::LookupBatch(
+    grpc::CallbackServerContext* ctx, const v1::LookupBatchRequest* req,
+    v1::LookupBatchResponse* resp) {
+  const int max_keys = options_.max_batch_keys;
+  return Inline(ctx, [req, resp, max_keys](cache::Cache& c) -> absl::Status {
+    if (req->keys_size() == 0 || req->keys_size() > max_keys) {
+      return absl::ResourceExhaustedError(
+          absl::StrCat("LookupBatch takes 1..", max_keys, " keys"));
+    }
+    ASSIGN_OR_RETURN(cache::NamespaceInfo info,
+                     c.GetNamespace(req->namespace_name()));
+    std::vector<float> keys;
+    keys.reserve(static_cast<size_t>(req->keys_size()) * info.config.key_dim);
+    for (const v1::Tensor& t : req->keys()) {
+      ASSIGN_OR_RETURN(std::vector<float> key, DecodeKey(t, info));
+      keys.insert(keys.end(), key.begin(), key.end());
+    }
+    ASSIGN_OR_RETURN(
+        std::vector<cache::LookupResult> results,
+        c.LookupBatch(req->namespace_name(), req->key_space_fingerprint(), keys,
+                      FromProto(req->options())));
+    const std::vector<int64_t> shape = info.config.FullValueShape();
+    for (const auto& r : results) ToProto(r, shape, resp->add_results());
+    return absl::OkStatus();
+  });
+}
+
+grpc::ServerUnaryReactor* CacheServiceImpl::Stage(
+    grpc::CallbackServerContext* ctx, const v1::StageRequest* req,
+    v1::StageResponse* resp) {
+  return Inline(ctx, [req, resp](cache::Cache& c) -> absl::Status {
+    ASSIGN_OR_RETURN(cache::NamespaceInfo info,
+                     c.GetNamespace(req->namespace_name()));
+    const std::vector<int64_t> value_shape = info.config.FullValueShape();
+    std::vector<cache::StagedEntry> entries;
+    for (const v1::StagedEntry& e : req->entries()) {
+      cache::StagedEntry staged;
+      staged.step = e.step();
+      ASSIGN_OR_RETURN(staged.key, DecodeKey(e.key(), info));
+      ASSIGN_OR_RETURN(staged.value,
+                       rpc::DecodeFloat32("value", e.value(), value_shape));
+      entries.push_back(std::move(staged));
+    }
+    ASSIGN_OR_RETURN(int64_t pending,
+                     c.Stage(req->namespace_name(), req->key_space_fingerprint(),
+                             req->episode_id(), std::move(entries)));
+    resp->set_pending_entries(pending);
+    return absl::OkStatus();
+  });
+}
+
+grpc::ServerUnaryReactor* CacheServiceImpl::Commit(
+    grpc::CallbackServerContext* ctx, const v1::CommitRequest* req,
+    v1::CommitResponse* resp) {
+  return Offload(ctx, [req, resp](cache::Cache& c) -> absl::Status {
+    ASSIGN_OR_RETURN(cache::CommitResult r,
+                     c.Commit(req->namespace_name(), req->episode_id(),
+                              req->request_id()));
+    resp->set_committed_entries(r.entry_ids.size());
+    resp->mutable_entry_ids()->Assign(r.entry_ids.begin(), r.entry_ids.end());
+    resp->set_evicted_entries(r.evicted);
+    resp->set_replayed(r.replayed);
+    return absl::OkStatus();
+  });
+}
+
+grpc::ServerUnaryReactor* CacheServiceImpl::Abort(
+    grpc::CallbackServerContext* ctx, const v1::AbortRequest* req,
+    v1::AbortResponse* resp) {
+  return Offload(ctx, [req, resp](cache::Cache& c) -> absl::Status {
+    ASSIGN_OR_RETURN(cache::AbortResult r,
+                     c.Abort(req->namespace_name(), req->episode_id(),
+                             req->request_id()));
+    resp->set_discarded_entries(r.discarded);
+    resp->set_replayed(r.replayed);
+    return absl::OkStatus();
+  });
+}
+
+grpc::ServerUnaryReactor* CacheServiceImpl::GetEpisode(
+    grpc::CallbackServerContext* ctx, const v1::GetEpisodeRequest* req,
+    v1::Episode* resp) {
+  return Inline(ctx, [req, resp](cache::Cache& c) -> absl::Status {
+    ASSIGN_OR_RETURN(cache::EpisodeInfo info,
+                     c.GetEpisode(req->namespace_name(), req->episode_id()));
+    ToProto(info, resp);
+    return absl::OkStatus();
+  });
+}
+
+grpc::ServerUnaryReactor* CacheServiceImpl::GetStats(
+    grpc::CallbackServerContext* ctx, const v1::GetStatsRequest* req,
+    v1::NamespaceStats* resp) {
+  return Inline(ctx, [req, resp](cache::Cache& c) -> absl::Status {
+    ASSIGN_OR_RETURN(cache::NamespaceStats s,
+                     c.GetStats(req->namespace_name()));
+    ToProto(s, resp);
+    resp->set_namespace_name(req->namespace_name());
+    return absl::OkStatus();
+  });
+}
+
+}  // namespace actioncache::cache_grpc

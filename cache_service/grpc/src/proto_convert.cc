@@ -1,0 +1,190 @@
+#include "actioncache/cache_grpc/proto_convert.h"
+
+#include "actioncache/common/status_macros.h"
+#include "actioncache/rpc/tensor_codec.h"
+
+namespace actioncache::cache_grpc {
+
+cache::PolicyKind FromProto(v1::ReplacementPolicy policy) {
+  switch (policy) {
+    case v1::REPLACEMENT_POLICY_LFU: return cache::PolicyKind::kLfu;
+    case v1::REPLACEMENT_POLICY_FIFO: return cache::PolicyKind::kFifo;
+    case v1::REPLACEMENT_POLICY_RANDOM: return cache::PolicyKind::kRandom;
+    default: return cache::PolicyKind::kLru;
+  }
+}
+
+v1::ReplacementPolicy ToProto(cache::PolicyKind kind) {
+  switch (kind) {
+    case cache::PolicyKind::kLfu: return v1::REPLACEMENT_POLICY_LFU;
+    case cache::PolicyKind::kFifo: return v1::REPLACEMENT_POLICY_FIFO;
+    case cache::PolicyKind::kRandom: return v1::REPLACEMENT_POLICY_RANDOM;
+    case cache::PolicyKind::kLru: break;
+  }
+  return v1::REPLACEMENT_POLICY_LRU;
+}
+
+absl::StatusOr<cache::NamespaceConfig> FromProto(const v1::NamespaceConfig& p) {
+  if (p.policy() < 0 || p.policy() > v1::REPLACEMENT_POLICY_RANDOM) {
+    return absl::InvalidArgumentError("unknown replacement policy");
+  }
+  cache::NamespaceConfig c;
+  c.key_space_fingerprint = p.key_space_fingerprint();
+  c.key_dim = p.key_dim();
+  c.value_shape.assign(p.value_shape().begin(), p.value_shape().end());
+  c.tau_levels.assign(p.tau_levels().begin(), p.tau_levels().end());
+  c.capacity = p.capacity();
+  c.policy = FromProto(p.policy());
+  c.policy_seed = p.policy_seed();
+  c.default_t_hit = p.default_t_hit();
+  c.read_only = p.read_only();
+  if (p.pending_ttl_seconds() < 0) {
+    return absl::InvalidArgumentError("pending_ttl_seconds must be >= 0");
+  }
+  c.pending_ttl = absl::Seconds(p.pending_ttl_seconds());
+  c.max_episode_entries = p.max_episode_entries();
+  return c;
+}
+
+void ToProto(const cache::NamespaceConfig& c, v1::NamespaceConfig* out) {
+  out->set_key_space_fingerprint(c.key_space_fingerprint);
+  out->set_key_dim(c.key_dim);
+  out->mutable_value_shape()->Assign(c.value_shape.begin(),
+                                     c.value_shape.end());
+  out->mutable_tau_levels()->Assign(c.tau_levels.begin(), c.tau_levels.end());
+  out->set_capacity(c.capacity);
+  out->set_policy(ToProto(c.policy));
+  out->set_policy_seed(c.policy_seed);
+  out->set_default_t_hit(c.default_t_hit);
+  out->set_read_only(c.read_only);
+  out->set_pending_ttl_seconds(absl::ToInt64Seconds(c.pending_ttl));
+  out->set_max_episode_entries(c.max_episode_entries);
+}
+
+void ToProto(const cache::NamespaceInfo& info, v1::Namespace* out) {
+  out->set_name(info.name);
+  ToProto(info.config, out->mutable_config());
+  out->set_create_time_unix(info.create_time_unix);
+}
+
+absl::StatusOr<cache::NamespaceInfo> FromProto(const v1::Namespace& p) {
+  cache::NamespaceInfo info;
+  info.name = p.name();
+  ASSIGN_OR_RETURN(info.config, FromProto(p.config()));
+  info.create_time_unix = p.create_time_unix();
+  return info;
+}
+
+cache::LookupOptions FromProto(const v1::LookupOptions& p) {
+  cache::LookupOptions o;
+  if (p.has_t_hit()) o.t_hit = p.t_hit();
+  o.read_only = p.read_only();
+  o.prefill = p.prefill();
+  o.with_value = !p.omit_value();
+  return o;
+}
+
+void ToProto(const cache::LookupOptions& o, v1::LookupOptions* out) {
+  if (o.t_hit) out->set_t_hit(*o.t_hit);
+  out->set_read_only(o.read_only);
+  out->set_prefill(o.prefill);
+  out->set_omit_value(!o.with_value);
+}
+
+void ToProto(const cache::LookupResult& r,
+             const std::vector<int64_t>& value_shape,
+             v1::LookupResponse* out) {
+  out->set_hit(r.hit);
+  out->set_entry_id(r.entry_id);
+  out->set_similarity(r.similarity);
+  out->set_t_hit(r.t_hit);
+  if (!r.value.empty()) {
+    rpc::EncodeFloat32(r.value, value_shape, out->mutable_value());
+  }
+}
+
+absl::StatusOr<cache::LookupResult> FromProto(const v1::LookupResponse& p) {
+  cache::LookupResult r;
+  r.hit = p.hit();
+  r.entry_id = p.entry_id();
+  r.similarity = p.similarity();
+  r.t_hit = p.t_hit();
+  if (p.has_value()) {
+    ASSIGN_OR_RETURN(r.value, rpc::DecodeFloat32("value", p.value()));
+  }
+  return r;
+}
+
+void ToProto(const cache::NamespaceStats& s, v1::NamespaceStats* out) {
+  out->set_entries(s.entries);
+  out->set_capacity(s.capacity);
+  out->set_pending_episodes(s.pending_episodes);
+  out->set_pending_entries(s.pending_entries);
+  out->set_hits(s.hits);
+  out->set_misses(s.misses);
+  out->set_hit_rate(s.hit_rate());
+  out->set_mean_hit_similarity(s.mean_hit_similarity());
+  out->set_commits(s.commits);
+  out->set_aborts(s.aborts);
+  out->set_expired(s.expired);
+  out->set_evictions(s.evictions);
+  out->set_committed_entries_total(s.committed_entries_total);
+}
+
+cache::NamespaceStats FromProto(const v1::NamespaceStats& p) {
+  cache::NamespaceStats s;
+  s.entries = p.entries();
+  s.capacity = p.capacity();
+  s.pending_episodes = p.pending_episodes();
+  s.pending_entries = p.pending_entries();
+  s.hits = p.hits();
+  s.misses = p.misses();
+  s.hit_similarity_sum = p.mean_hit_similarity() * p.hits();
+  s.commits = p.commits();
+  s.aborts = p.aborts();
+  s.expired = p.expired();
+  s.evictions = p.evictions();
+  s.committed_entries_total = p.committed_entries_total();
+  return s;
+}
+
+namespace {
+
+v1::Episode::State ToProto(cache::EpisodeState s) {
+  switch (s) {
+    case cache::EpisodeState::kPending: return v1::Episode::STATE_PENDING;
+    case cache::EpisodeState::kCommitted: return v1::Episode::STATE_COMMITTED;
+    case cache::EpisodeState::kAborted: return v1::Episode::STATE_ABORTED;
+    case cache::EpisodeState::kExpired: return v1::Episode::STATE_EXPIRED;
+  }
+  return v1::Episode::STATE_UNSPECIFIED;
+}
+
+cache::EpisodeState FromProto(v1::Episode::State s) {
+  switch (s) {
+    case v1::Episode::STATE_COMMITTED: return cache::EpisodeState::kCommitted;
+    case v1::Episode::STATE_ABORTED: return cache::EpisodeState::kAborted;
+    case v1::Episode::STATE_EXPIRED: return cache::EpisodeState::kExpired;
+    default: return cache::EpisodeState::kPending;
+  }
+}
+
+}  // namespace
+
+void ToProto(const cache::EpisodeInfo& info, v1::Episode* out) {
+  out->set_episode_id(info.episode_id);
+  out->set_state(ToProto(info.state));
+  out->set_entries(info.entries);
+  out->set_request_id(info.request_id);
+}
+
+cache::EpisodeInfo FromProto(const v1::Episode& p) {
+  cache::EpisodeInfo info;
+  info.episode_id = p.episode_id();
+  info.state = FromProto(p.state());
+  info.entries = p.entries();
+  info.request_id = p.request_id();
+  return info;
+}
+
+}  // namespace actioncache::cache_grpc

@@ -1,0 +1,127 @@
+// Durable storage of committed entries, episode outcomes, namespace
+// configs and policy checkpoints.
+//
+// The store is what makes an acknowledged Commit survive kill -9: every
+// mutating call returns only after its transaction is on stable storage,
+// and each call is one transaction, so an episode is present whole or not
+// at all. Pending (staged) entries are never stored.
+//
+// Thread-safety: implementations are safe to call from any thread; calls
+// are serialised internally.
+#ifndef ACTIONCACHE_CACHE_STORE_H_
+#define ACTIONCACHE_CACHE_STORE_H_
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "absl/time/time.h"
+#include "actioncache/cache/types.h"
+
+namespace actioncache::cache {
+
+// One committed entry as stored.
+struct StoredEntry {
+  EntryId id = 0;
+  std::string episode_id;
+  int64_t step = 0;
+  std::vector<float> key;    // L2-normalised, key_dim floats
+  std::vector<float> value;  // ValueSize() floats
+};
+
+// The outcome of an episode, kept so repeated Commit / Abort calls get the
+// first answer, and Commit after Abort is refused, even after a restart.
+struct EpisodeRecord {
+  std::string episode_id;
+  EpisodeState state = EpisodeState::kCommitted;  // never kPending
+  std::string request_id;
+  std::vector<EntryId> entry_ids;  // committed ids, in step order
+  int64_t evicted = 0;             // evictions the commit caused
+  int64_t discarded = 0;           // entries an abort or expiry dropped
+  absl::Time decided_at;
+};
+
+// Counters that survive restarts, updated in the same transaction as the
+// change they count.
+struct DurableCounters {
+  int64_t commits = 0;
+  int64_t aborts = 0;
+  int64_t expired = 0;
+  int64_t evictions = 0;
+  int64_t committed_entries_total = 0;
+  EntryId next_entry_id = 1;  // ids are never reused
+};
+
+struct StoredNamespace {
+  NamespaceInfo info;
+  DurableCounters counters;
+};
+
+class Store {
+ public:
+  virtual ~Store() = default;
+
+  // ALREADY_EXISTS if the name is taken.
+  virtual absl::Status CreateNamespace(const NamespaceInfo& info) = 0;
+  // Replaces the stored config of an existing namespace (NOT_FOUND if none).
+  virtual absl::Status UpdateNamespace(const NamespaceInfo& info) = 0;
+  // Deletes the namespace with all its entries, outcomes and checkpoint.
+  virtual absl::Status DropNamespace(const std::string& name) = 0;
+  virtual absl::StatusOr<std::vector<StoredNamespace>> LoadNamespaces() = 0;
+
+  // One atomic, durable transaction: insert `added`, delete `evicted`,
+  // record `outcome` (state kCommitted), add one commit, the added count
+  // and the evictions to the counters, and set next_entry_id past the
+  // largest added id.
+  virtual absl::Status ApplyCommit(const std::string& ns,
+                                   const EpisodeRecord& outcome,
+                                   const std::vector<StoredEntry>& added,
+                                   const std::vector<EntryId>& evicted) = 0;
+  // Records an abort or expiry (state kAborted / kExpired) and bumps the
+  // matching counter, durably.
+  virtual absl::Status RecordOutcome(const std::string& ns,
+                                     const EpisodeRecord& outcome) = 0;
+  // Deletes entries outside a commit (capacity lowered, recovery), counting
+  // them as evictions.
+  virtual absl::Status EvictEntries(const std::string& ns,
+                                    const std::vector<EntryId>& ids) = 0;
+
+  // Calls `fn` for every entry of `ns` in increasing id order.
+  virtual absl::Status ForEachEntry(
+      const std::string& ns,
+      const std::function<void(StoredEntry&&)>& fn) = 0;
+  // Outcomes decided at or after `since`.
+  virtual absl::StatusOr<std::vector<EpisodeRecord>> LoadOutcomes(
+      const std::string& ns, absl::Time since) = 0;
+  // Forgets outcomes decided before `before`, in every namespace.
+  virtual absl::Status PruneOutcomes(absl::Time before) = 0;
+
+  // Opaque policy-metadata checkpoint of a namespace (replaces the last).
+  virtual absl::Status SaveCheckpoint(const std::string& ns,
+                                      const std::string& blob) = 0;
+  // NOT_FOUND if none was saved.
+  virtual absl::StatusOr<std::string> LoadCheckpoint(const std::string& ns) = 0;
+};
+
+struct SqliteStoreOptions {
+  // Database file; created if missing. ":memory:" gives a non-durable store
+  // for tests.
+  std::string path;
+  // synchronous=FULL (survives power loss) when true; NORMAL (survives a
+  // process crash only, faster commits) when false.
+  bool sync_full = true;
+  // How long a statement waits on a locked database before failing.
+  absl::Duration busy_timeout = absl::Seconds(5);
+};
+
+// SQLite in WAL mode. Fails if the file cannot be opened or its schema is
+// from an incompatible version.
+absl::StatusOr<std::unique_ptr<Store>> OpenSqliteStore(
+    const SqliteStoreOptions& options);
+
+}  // namespace actioncache::cache
+
+#endif  // ACTIONCACHE_CACHE_STORE_H_

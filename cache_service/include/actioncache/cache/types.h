@@ -1,0 +1,127 @@
+// Plain value types of the cache library: namespace configuration, lookup
+// options and results, staged entries and the answers of Commit / Abort.
+// They carry no protobuf so the library builds and embeds without gRPC.
+#ifndef ACTIONCACHE_CACHE_TYPES_H_
+#define ACTIONCACHE_CACHE_TYPES_H_
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+#include "absl/time/time.h"
+
+namespace actioncache::cache {
+
+// Ids are assigned by the cache at Commit, start at 1 and are never reused
+// within a namespace, not even across restarts. 0 means "no entry".
+using EntryId = uint64_t;
+
+enum class PolicyKind { kLru, kLfu, kFifo, kRandom };
+
+absl::string_view PolicyName(PolicyKind kind);
+absl::StatusOr<PolicyKind> ParsePolicyName(absl::string_view name);
+
+// What a namespace is bound to and how it behaves. See the proto's
+// NamespaceConfig for the meaning and bounds of each field.
+struct NamespaceConfig {
+  std::string key_space_fingerprint;
+  int key_dim = 500;                    // d
+  std::vector<int64_t> value_shape;     // [H, A]
+  std::vector<float> tau_levels = {0.9f};
+  int64_t capacity = 3000;              // C
+  PolicyKind policy = PolicyKind::kLru;
+  uint64_t policy_seed = 0;
+  float default_t_hit = 0.85f;          // T_hit
+  bool read_only = false;
+  absl::Duration pending_ttl = absl::ZeroDuration();  // zero: service default
+  int max_episode_entries = 0;                        // zero: service default
+
+  // Floats in one entry's value: len(tau_levels) * prod(value_shape).
+  int64_t ValueSize() const;
+  // The full value shape: [len(tau_levels)] + value_shape.
+  std::vector<int64_t> FullValueShape() const;
+  bool SameBinding(const NamespaceConfig& other) const;
+  bool operator==(const NamespaceConfig& other) const;
+};
+
+// Rejects out-of-range or inconsistent settings with INVALID_ARGUMENT.
+absl::Status ValidateNamespaceConfig(const NamespaceConfig& config);
+
+struct NamespaceInfo {
+  std::string name;
+  NamespaceConfig config;
+  int64_t create_time_unix = 0;
+};
+
+struct LookupOptions {
+  std::optional<float> t_hit;  // unset: the namespace's default_t_hit
+  bool read_only = false;      // no policy-metadata update on a hit
+  bool prefill = false;        // T_hit = 1: always a miss, nothing updated
+  bool with_value = true;      // copy the value out on a hit
+};
+
+struct LookupResult {
+  bool hit = false;
+  EntryId entry_id = 0;       // nearest entry; 0 when the namespace is empty
+  float similarity = -1.0f;   // cosine similarity to it
+  float t_hit = 0.0f;         // threshold the decision used
+  std::vector<float> value;   // on a hit with with_value
+};
+
+struct StagedEntry {
+  int64_t step = 0;
+  std::vector<float> key;     // d floats, any non-zero norm
+  std::vector<float> value;   // NamespaceConfig::ValueSize() floats
+};
+
+struct CommitResult {
+  std::vector<EntryId> entry_ids;  // in step order
+  int64_t evicted = 0;
+  bool replayed = false;
+};
+
+struct AbortResult {
+  int64_t discarded = 0;
+  bool replayed = false;
+};
+
+enum class EpisodeState { kPending, kCommitted, kAborted, kExpired };
+
+struct EpisodeInfo {
+  std::string episode_id;
+  EpisodeState state = EpisodeState::kPending;
+  int64_t entries = 0;
+  std::string request_id;
+};
+
+struct NamespaceStats {
+  int64_t entries = 0;
+  int64_t capacity = 0;
+  int64_t pending_episodes = 0;
+  int64_t pending_entries = 0;
+  int64_t hits = 0;
+  int64_t misses = 0;
+  double hit_similarity_sum = 0.0;
+  int64_t commits = 0;
+  int64_t aborts = 0;
+  int64_t expired = 0;
+  int64_t evictions = 0;
+  int64_t committed_entries_total = 0;
+
+  double hit_rate() const;
+  double mean_hit_similarity() const;
+};
+
+// Changes UpdateNamespace may make; unset fields stay as they are.
+struct NamespaceUpdate {
+  std::optional<float> default_t_hit;
+  std::optional<bool> read_only;
+  std::optional<int64_t> capacity;
+};
+
+}  // namespace actioncache::cache
+
+#endif  // ACTIONCACHE_CACHE_TYPES_H_

@@ -1,0 +1,148 @@
+// cache_service: the fleet-shared ActionCache store as a gRPC server.
+// Flags are read here only; everything else is in the libraries.
+#include <spdlog/spdlog.h>
+
+#include <thread>
+
+#include "absl/flags/flag.h"
+#include "absl/flags/parse.h"
+#include "absl/flags/usage.h"
+#include "absl/flags/usage_config.h"
+#include "absl/strings/match.h"
+#include "absl/synchronization/notification.h"
+#include "actioncache/cache/cache.h"
+#include "actioncache/cache_grpc/cache_service_impl.h"
+#include "actioncache/rpc/server_runner.h"
+
+ABSL_FLAG(std::string, listen, "127.0.0.1:50052",
+          "host:port to serve on; port 0 picks a free port (see --port_file)");
+ABSL_FLAG(std::string, port_file, "",
+          "if set, write the bound port to this file once listening");
+ABSL_FLAG(std::string, db_path, "actioncache.db",
+          "SQLite database of committed entries (created if missing)");
+ABSL_FLAG(std::string, sync, "full",
+          "durability of commits: 'full' survives power loss, 'normal' "
+          "survives process crashes only");
+ABSL_FLAG(int64_t, pending_ttl_s, 600,
+          "pending buffers untouched this many seconds expire (namespaces may "
+          "override)");
+ABSL_FLAG(int32_t, max_episode_entries, 4096,
+          "most entries one episode may stage (namespaces may override)");
+ABSL_FLAG(int64_t, max_pending_entries, 1000000,
+          "pending entries across all namespaces before Stage answers "
+          "RESOURCE_EXHAUSTED");
+ABSL_FLAG(int64_t, outcome_retention_s, 86400,
+          "how long episode outcomes are kept for idempotent replays");
+ABSL_FLAG(int64_t, checkpoint_interval_s, 30,
+          "seconds between checkpoints of replacement-policy metadata");
+ABSL_FLAG(int32_t, io_threads, 4,
+          "worker threads for calls that wait on the store");
+ABSL_FLAG(int32_t, max_message_bytes, 16 << 20,
+          "largest request or response in bytes (RESOURCE_EXHAUSTED above)");
+ABSL_FLAG(int32_t, max_batch_keys, 4096, "most keys in one LookupBatch");
+ABSL_FLAG(int64_t, drain_grace_ms, 10000,
+          "on SIGTERM, how long in-flight calls may take before cancellation");
+ABSL_FLAG(std::string, log_level, "info",
+          "trace, debug, info, warn, error or off");
+
+namespace {
+
+using actioncache::cache::CacheOptions;
+using actioncache::cache::LocalCache;
+
+CacheOptions CacheOptionsFromFlags() {
+  CacheOptions o;
+  o.db_path = absl::GetFlag(FLAGS_db_path);
+  o.sync_full = absl::GetFlag(FLAGS_sync) != "normal";
+  o.default_pending_ttl = absl::Seconds(absl::GetFlag(FLAGS_pending_ttl_s));
+  o.default_max_episode_entries = absl::GetFlag(FLAGS_max_episode_entries);
+  o.max_pending_entries = absl::GetFlag(FLAGS_max_pending_entries);
+  o.outcome_retention = absl::Seconds(absl::GetFlag(FLAGS_outcome_retention_s));
+  return o;
+}
+
+// Expires pending buffers every second and checkpoints policy metadata,
+// until `stop` is notified.
+void Maintain(LocalCache* cache, absl::Notification* stop) {
+  const absl::Duration every =
+      absl::Seconds(absl::GetFlag(FLAGS_checkpoint_interval_s));
+  absl::Time next_checkpoint = absl::Now() + every;
+  while (!stop->WaitForNotificationWithTimeout(absl::Seconds(1))) {
+    if (auto n = cache->ExpirePending(); !n.ok()) {
+      spdlog::warn("expiring pending buffers failed: {}", n.status().ToString());
+    } else if (*n > 0) {
+      spdlog::info("expired {} pending episodes", *n);
+    }
+    if (absl::Now() >= next_checkpoint) {
+      if (absl::Status s = cache->Checkpoint(); !s.ok()) {
+        spdlog::warn("checkpoint failed: {}", s.ToString());
+      }
+      next_checkpoint = absl::Now() + every;
+    }
+  }
+}
+
+int Serve() {
+  actioncache::rpc::BlockShutdownSignals();
+  actioncache::cache_grpc::CacheServiceOptions service_options;
+  service_options.io_threads = absl::GetFlag(FLAGS_io_threads);
+  service_options.max_batch_keys = absl::GetFlag(FLAGS_max_batch_keys);
+  actioncache::cache_grpc::CacheServiceImpl service(service_options);
+
+  actioncache::rpc::ServerOptions server_options;
+  server_options.listen = absl::GetFlag(FLAGS_listen);
+  server_options.port_file = absl::GetFlag(FLAGS_port_file);
+  server_options.max_message_bytes = absl::GetFlag(FLAGS_max_message_bytes);
+  server_options.drain_grace = absl::Milliseconds(absl::GetFlag(FLAGS_drain_grace_ms));
+  server_options.health_service = "actioncache.v1.CacheService";
+  auto runner = actioncache::rpc::ServerRunner::Start(server_options, {&service});
+  if (!runner.ok()) {
+    spdlog::critical("{}", runner.status().ToString());
+    return 1;
+  }
+  spdlog::info("listening on port {}; recovering {}", (*runner)->port(),
+               absl::GetFlag(FLAGS_db_path));
+
+  const absl::Time start = absl::Now();
+  auto cache = actioncache::cache::OpenLocalCache(CacheOptionsFromFlags());
+  if (!cache.ok()) {
+    spdlog::critical("recovery failed: {}", cache.status().ToString());
+    return 1;
+  }
+  service.SetCache(cache->get());
+  (*runner)->SetServing(true);
+  spdlog::info("recovered in {}; serving",
+               absl::FormatDuration(absl::Now() - start));
+
+  absl::Notification stop;
+  std::thread maintenance(Maintain, cache->get(), &stop);
+  const int sig = actioncache::rpc::WaitForShutdownSignal();
+  spdlog::info("signal {}: draining", sig);
+  (*runner)->Drain();
+  service.StartDraining();
+  stop.Notify();
+  maintenance.join();
+  if (absl::Status s = (*cache)->Checkpoint(); !s.ok()) {
+    spdlog::warn("final checkpoint failed: {}", s.ToString());
+  }
+  spdlog::info("stopped cleanly");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  absl::SetProgramUsageMessage(
+      "Serves actioncache.v1.CacheService: the fleet-shared cache of action "
+      "chunks.\nUsage: cache_service --listen=127.0.0.1:50052 "
+      "--db_path=/var/lib/actioncache/cache.db");
+  absl::FlagsUsageConfig usage;
+  // --help lists this program's own flags (those defined in a main.cc).
+  usage.contains_help_flags = [](absl::string_view path) {
+    return absl::EndsWith(path, "main.cc");
+  };
+  absl::SetFlagsUsageConfig(usage);
+  absl::ParseCommandLine(argc, argv);
+  spdlog::set_level(spdlog::level::from_str(absl::GetFlag(FLAGS_log_level)));
+  return Serve();
+}

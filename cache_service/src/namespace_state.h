@@ -1,0 +1,164 @@
+// One namespace's live state: the index of committed entries, the
+// replacement policy, pending buffers and remembered episode outcomes.
+//
+// Thread-safety: all methods are safe to call concurrently. Locks, always
+// taken in this order (never the reverse):
+//   decide_mu_  serialises decisions that change committed state or close
+//               episodes (Commit, Abort, expiry, capacity changes); held
+//               across the store transaction so decisions apply in order.
+//   pending_mu_ pending buffers and outcomes; never held across I/O.
+//   index_mu_   the index; readers (lookups) share it, writers apply a
+//               decision after it is durable.
+//   policy_mu_  policy metadata, lookup counters and tunable settings;
+//               held only for in-memory updates.
+#ifndef ACTIONCACHE_CACHE_SRC_NAMESPACE_STATE_H_
+#define ACTIONCACHE_CACHE_SRC_NAMESPACE_STATE_H_
+
+#include <atomic>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/base/thread_annotations.h"
+#include "absl/container/flat_hash_map.h"
+#include "absl/synchronization/mutex.h"
+#include "absl/types/span.h"
+#include "actioncache/cache/cache.h"
+#include "actioncache/cache/flat_index.h"
+#include "actioncache/cache/replacement_policy.h"
+#include "actioncache/cache/store.h"
+
+namespace actioncache::cache {
+
+// Pending entries across all namespaces, shared by the cache's namespaces.
+struct PendingBudget {
+  explicit PendingBudget(int64_t limit) : limit(limit) {}
+  const int64_t limit;
+  std::atomic<int64_t> used{0};
+};
+
+// Service-wide settings a namespace falls back to.
+struct NamespaceEnv {
+  Store* store = nullptr;           // not owned
+  const Clock* clock = nullptr;     // not owned
+  PendingBudget* budget = nullptr;  // not owned
+  absl::Duration default_pending_ttl;
+  int default_max_episode_entries = 0;
+};
+
+class NamespaceState {
+ public:
+  // Rebuilds a namespace from the store: entries, policy checkpoint,
+  // outcomes decided since `outcomes_since`; evicts down to capacity.
+  static absl::StatusOr<std::unique_ptr<NamespaceState>> Recover(
+      const StoredNamespace& stored, const NamespaceEnv& env,
+      absl::Time outcomes_since);
+  // A new, empty namespace (already created in the store).
+  static std::unique_ptr<NamespaceState> CreateEmpty(const NamespaceInfo& info,
+                                                     const NamespaceEnv& env);
+  ~NamespaceState();
+
+  NamespaceInfo Info() const;
+  absl::StatusOr<NamespaceInfo> Update(const NamespaceUpdate& update);
+  // Frees pending entries from the shared budget (the namespace is gone).
+  int64_t ReleaseForDrop();
+
+  absl::StatusOr<std::vector<LookupResult>> Lookup(
+      absl::string_view fingerprint, absl::Span<const float> keys,
+      const LookupOptions& options);
+  absl::StatusOr<int64_t> Stage(absl::string_view fingerprint,
+                                absl::string_view episode_id,
+                                std::vector<StagedEntry> entries);
+  absl::StatusOr<CommitResult> Commit(absl::string_view episode_id,
+                                      absl::string_view request_id);
+  absl::StatusOr<AbortResult> Abort(absl::string_view episode_id,
+                                    absl::string_view request_id);
+  absl::StatusOr<EpisodeInfo> GetEpisode(absl::string_view episode_id);
+  NamespaceStats Stats();
+
+  absl::StatusOr<int64_t> ExpirePending();
+  void ForgetOutcomesBefore(absl::Time cutoff);
+  // Encoded policy metadata and lookup counters (see checkpoint_codec.h).
+  std::string CheckpointBlob();
+
+ private:
+  struct Pending {
+    std::map<int64_t, StagedEntry> by_step;  // keys already normalised
+    absl::Time last_touch;
+    bool deciding = false;  // a Commit/Abort/expiry is writing its outcome
+  };
+  struct Settings {
+    float default_t_hit;
+    bool read_only;
+    int64_t capacity;
+  };
+  struct LookupCounters {
+    int64_t hits = 0;
+    int64_t misses = 0;
+    double hit_similarity_sum = 0;
+  };
+
+  NamespaceState(const NamespaceInfo& info, const NamespaceEnv& env,
+                 const DurableCounters& counters);
+
+  absl::Status CheckFingerprint(absl::string_view fingerprint) const;
+  absl::Status ValidateKeys(absl::Span<const float> keys) const;
+  absl::Status ValidateEntry(const StagedEntry& e) const;
+  absl::Status AddToPending(absl::string_view episode_id,
+                            std::vector<StagedEntry>& entries,
+                            int64_t* pending_after);
+  void RecordLookups(const std::vector<LookupResult>& results, bool touch);
+  absl::Duration PendingTtl() const;
+  int64_t MaxEpisodeEntries() const;
+
+  // Commit / Abort / expiry helpers (namespace_decide.cc).
+  // What a decision finds for an episode: its earlier outcome, or its
+  // pending entries (moved out and marked `deciding`).
+  struct Taken {
+    std::optional<EpisodeRecord> prior;
+    std::vector<StagedEntry> entries;
+  };
+  absl::StatusOr<Taken> TakePending(absl::string_view episode_id)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(decide_mu_);
+  // Undoes TakePending after a failed write: the episode stays pending.
+  void ReturnPending(absl::string_view episode_id)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(decide_mu_);
+  std::vector<PolicyRecord> ChooseVictims(size_t incoming)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(decide_mu_);
+  void ApplyCommitted(const std::vector<StoredEntry>& added,
+                      const std::vector<PolicyRecord>& victims)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(decide_mu_);
+  void FinishEpisode(const EpisodeRecord& record, int64_t released)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(decide_mu_);
+  absl::Status EvictToCapacity(int64_t capacity)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(decide_mu_);
+  absl::Status RestorePolicy(const std::string& blob);
+
+  const std::string name_;
+  const NamespaceConfig binding_;  // immutable fields of the config
+  const int64_t create_time_unix_;
+  const NamespaceEnv env_;
+
+  absl::Mutex decide_mu_;
+  DurableCounters counters_ ABSL_GUARDED_BY(decide_mu_);
+
+  mutable absl::Mutex pending_mu_ ABSL_ACQUIRED_AFTER(decide_mu_);
+  absl::flat_hash_map<std::string, Pending> pending_
+      ABSL_GUARDED_BY(pending_mu_);
+  absl::flat_hash_map<std::string, EpisodeRecord> outcomes_
+      ABSL_GUARDED_BY(pending_mu_);
+  int64_t pending_entries_ ABSL_GUARDED_BY(pending_mu_) = 0;
+
+  mutable absl::Mutex index_mu_ ABSL_ACQUIRED_AFTER(pending_mu_);
+  FlatIndex index_ ABSL_GUARDED_BY(index_mu_);
+
+  mutable absl::Mutex policy_mu_ ABSL_ACQUIRED_AFTER(index_mu_);
+  std::unique_ptr<ReplacementPolicy> policy_ ABSL_GUARDED_BY(policy_mu_);
+  LookupCounters lookups_ ABSL_GUARDED_BY(policy_mu_);
+  Settings settings_ ABSL_GUARDED_BY(policy_mu_);
+};
+
+}  // namespace actioncache::cache
+
+#endif  // ACTIONCACHE_CACHE_SRC_NAMESPACE_STATE_H_

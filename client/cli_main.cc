@@ -1,0 +1,149 @@
+// actioncache_cli: manual calls and stats against a cache_service.
+//   actioncache_cli --target=127.0.0.1:50052 ns-list
+//   actioncache_cli stats pi05
+//   actioncache_cli session --session_episodes=60
+#include <iostream>
+
+#include "absl/flags/flag.h"
+#include "absl/flags/parse.h"
+#include "absl/flags/usage.h"
+#include "absl/flags/usage_config.h"
+#include "absl/strings/match.h"
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
+#include "actioncache/client/channel.h"
+#include "actioncache/client/remote_cache.h"
+#include "cache_session.h"
+#include "cli_commands.h"
+
+ABSL_FLAG(std::string, target, "127.0.0.1:50052", "cache_service host:port");
+ABSL_FLAG(int64_t, timeout_ms, 5000, "deadline of each call");
+ABSL_FLAG(int64_t, wait_ms, 10000, "health: how long to wait for SERVING");
+ABSL_FLAG(std::string, fingerprint, "", "ns-create: key-space fingerprint");
+ABSL_FLAG(int32_t, key_dim, 500, "ns-create: key dimension d");
+ABSL_FLAG(std::string, value_shape, "50,6", "ns-create: chunk shape H,A");
+ABSL_FLAG(std::string, tau_levels, "0.9", "ns-create: comma-separated taus");
+ABSL_FLAG(int64_t, capacity, 3000, "ns-create / ns-update: capacity C");
+ABSL_FLAG(std::string, policy, "lru", "ns-create: lru, lfu, fifo or random");
+ABSL_FLAG(float, t_hit, 0.85f, "ns-create / ns-update: default T_hit");
+ABSL_FLAG(bool, read_only, false, "ns-create / ns-update: read-only");
+ABSL_FLAG(std::string, session_namespace, "session", "session: namespace");
+ABSL_FLAG(int32_t, session_episodes, 60, "session: episodes to run");
+ABSL_FLAG(int32_t, session_steps, 20, "session: steps per episode");
+ABSL_FLAG(int32_t, session_tasks, 3, "session: distinct tasks");
+ABSL_FLAG(double, session_noise, 0.1, "session: per-step noise of keys");
+ABSL_FLAG(int32_t, session_layouts, 6, "session: layouts per task");
+ABSL_FLAG(double, session_success_rate, 0.8, "session: episode success rate");
+ABSL_FLAG(uint64_t, session_seed, 1, "session: random seed");
+
+namespace {
+
+namespace cache = actioncache::cache;
+namespace client = actioncache::client;
+
+bool ParseOne(absl::string_view s, int64_t* v) { return absl::SimpleAtoi(s, v); }
+bool ParseOne(absl::string_view s, float* v) { return absl::SimpleAtof(s, v); }
+
+template <typename T>
+absl::StatusOr<std::vector<T>> ParseList(const std::string& text) {
+  std::vector<T> out;
+  for (absl::string_view part : absl::StrSplit(text, ',', absl::SkipEmpty())) {
+    T v;
+    if (!ParseOne(part, &v)) {
+      return absl::InvalidArgumentError(absl::StrCat("bad list '", text, "'"));
+    }
+    out.push_back(v);
+  }
+  return out;
+}
+
+absl::Status FillContext(client::CliContext& ctx) {
+  cache::NamespaceConfig& c = ctx.ns_config;
+  c.key_space_fingerprint = absl::GetFlag(FLAGS_fingerprint);
+  c.key_dim = absl::GetFlag(FLAGS_key_dim);
+  auto shape = ParseList<int64_t>(absl::GetFlag(FLAGS_value_shape));
+  auto taus = ParseList<float>(absl::GetFlag(FLAGS_tau_levels));
+  auto policy = cache::ParsePolicyName(absl::GetFlag(FLAGS_policy));
+  if (!shape.ok()) return shape.status();
+  if (!taus.ok()) return taus.status();
+  if (!policy.ok()) return policy.status();
+  c.value_shape = *shape;
+  c.tau_levels = *taus;
+  c.policy = *policy;
+  c.capacity = absl::GetFlag(FLAGS_capacity);
+  c.default_t_hit = absl::GetFlag(FLAGS_t_hit);
+  c.read_only = absl::GetFlag(FLAGS_read_only);
+  // ns-update changes only what was given on the command line.
+  if (absl::GetFlag(FLAGS_t_hit) != 0.85f) {
+    ctx.ns_update.default_t_hit = c.default_t_hit;
+  }
+  if (absl::GetFlag(FLAGS_capacity) != 3000) ctx.ns_update.capacity = c.capacity;
+  ctx.ns_update.read_only = c.read_only;
+  return absl::OkStatus();
+}
+
+client::SessionOptions SessionFromFlags() {
+  client::SessionOptions o;
+  o.ns = absl::GetFlag(FLAGS_session_namespace);
+  o.episodes = absl::GetFlag(FLAGS_session_episodes);
+  o.steps = absl::GetFlag(FLAGS_session_steps);
+  o.tasks = absl::GetFlag(FLAGS_session_tasks);
+  o.noise = absl::GetFlag(FLAGS_session_noise);
+  o.layouts = absl::GetFlag(FLAGS_session_layouts);
+  o.success_rate = absl::GetFlag(FLAGS_session_success_rate);
+  o.seed = absl::GetFlag(FLAGS_session_seed);
+  o.t_hit = absl::GetFlag(FLAGS_t_hit);
+  o.capacity = absl::GetFlag(FLAGS_capacity);
+  o.key_dim = absl::GetFlag(FLAGS_key_dim);
+  return o;
+}
+
+absl::Status Run(const std::string& verb, std::vector<std::string> args) {
+  client::RemoteCacheOptions o;
+  o.channel.target = absl::GetFlag(FLAGS_target);
+  o.timeout = absl::Milliseconds(absl::GetFlag(FLAGS_timeout_ms));
+  o.lookup_timeout = o.timeout;
+  if (verb == "health") {
+    return client::WaitForServing(client::MakeChannel(o.channel),
+                                  "actioncache.v1.CacheService",
+                                  absl::Milliseconds(absl::GetFlag(FLAGS_wait_ms)));
+  }
+  std::unique_ptr<cache::Cache> remote = client::NewRemoteCache(o);
+  if (verb == "session") {
+    return client::RunSession(*remote, SessionFromFlags(), std::cout);
+  }
+  client::CliContext ctx;
+  ctx.cache = remote.get();
+  ctx.args = std::move(args);
+  ctx.out = &std::cout;
+  if (absl::Status s = FillContext(ctx); !s.ok()) return s;
+  return client::RunCacheCommand(verb, ctx);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  absl::SetProgramUsageMessage(absl::StrCat(
+      "Calls actioncache.v1.CacheService.\nUsage: actioncache_cli [flags] "
+      "COMMAND [ARGS]\nCommands:\n",
+      client::CacheCommandsUsage()));
+  absl::FlagsUsageConfig usage;
+  usage.contains_help_flags = [](absl::string_view path) {
+    return absl::EndsWith(path, "main.cc");
+  };
+  absl::SetFlagsUsageConfig(usage);
+  std::vector<char*> rest = absl::ParseCommandLine(argc, argv);
+  if (rest.size() < 2) {
+    std::cerr << absl::ProgramUsageMessage() << "\n";
+    return 2;
+  }
+  const absl::Status s =
+      Run(rest[1], std::vector<std::string>(rest.begin() + 2, rest.end()));
+  if (!s.ok()) {
+    std::cerr << "error: " << s << "\n";
+    return 1;
+  }
+  if (std::string(rest[1]) == "health") std::cout << "SERVING\n";
+  return 0;
+}

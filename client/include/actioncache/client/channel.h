@@ -1,0 +1,36 @@
+// Channels to the project's servers, and readiness probing.
+#ifndef ACTIONCACHE_CLIENT_CHANNEL_H_
+#define ACTIONCACHE_CLIENT_CHANNEL_H_
+
+#include <grpcpp/grpcpp.h>
+
+#include <memory>
+#include <string>
+
+#include "absl/status/status.h"
+#include "absl/time/time.h"
+
+namespace actioncache::client {
+
+struct ChannelOptions {
+  // host:port of the server.
+  std::string target;
+  // Largest message either way; keep equal to the server's limit.
+  int max_message_bytes = 16 << 20;
+  // Keepalive ping interval on idle connections (the servers accept pings
+  // every 10 s or slower), so a dead server is noticed within about
+  // keepalive + keepalive_timeout.
+  absl::Duration keepalive = absl::Seconds(20);
+  absl::Duration keepalive_timeout = absl::Seconds(5);
+};
+
+std::shared_ptr<grpc::Channel> MakeChannel(const ChannelOptions& options);
+
+// Polls grpc.health.v1 until `service` reports SERVING or `timeout` passes
+// (then DEADLINE_EXCEEDED with the last status seen).
+absl::Status WaitForServing(const std::shared_ptr<grpc::Channel>& channel,
+                            const std::string& service, absl::Duration timeout);
+
+}  // namespace actioncache::client
+
+#endif  // ACTIONCACHE_CLIENT_CHANNEL_H_

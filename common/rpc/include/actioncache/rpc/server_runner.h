@@ -1,0 +1,74 @@
+// Start-up and shutdown shared by the project's gRPC servers: listening
+// port (with a port file for tests and launchers), message-size limits,
+// keepalive policy, grpc.health.v1, server reflection, and a graceful
+// drain on SIGTERM / SIGINT.
+//
+//   BlockShutdownSignals();                 // first thing in main
+//   ASSIGN_OR_RETURN(auto runner, ServerRunner::Start(options, {&service}));
+//   ... recover state ...; runner->SetServing(true);
+//   WaitForShutdownSignal();
+//   runner->Drain();                        // NOT_SERVING, finish, stop
+//
+// Thread-safety: SetServing may be called from any thread; Drain once.
+#ifndef ACTIONCACHE_RPC_SERVER_RUNNER_H_
+#define ACTIONCACHE_RPC_SERVER_RUNNER_H_
+
+#include <grpcpp/grpcpp.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "absl/time/time.h"
+
+namespace actioncache::rpc {
+
+struct ServerOptions {
+  // host:port; port 0 picks a free one (see port_file).
+  std::string listen = "127.0.0.1:0";
+  // When set, the bound port is written here (atomically) once listening.
+  std::string port_file;
+  // Largest request or response; larger ones get RESOURCE_EXHAUSTED.
+  int max_message_bytes = 16 << 20;
+  // Concurrent streams per connection; 0 keeps gRPC's default.
+  int max_concurrent_streams = 0;
+  // In-flight calls get this long to finish on shutdown before they are
+  // cancelled.
+  absl::Duration drain_grace = absl::Seconds(10);
+  // Name reported by grpc.health.v1 besides "" (the whole server).
+  std::string health_service;
+};
+
+class ServerRunner {
+ public:
+  // Builds and starts the server, NOT_SERVING until SetServing(true).
+  static absl::StatusOr<std::unique_ptr<ServerRunner>> Start(
+      const ServerOptions& options, const std::vector<grpc::Service*>& services);
+  ~ServerRunner();
+
+  int port() const { return port_; }
+  void SetServing(bool serving);
+  // Health goes NOT_SERVING, in-flight calls finish (up to drain_grace),
+  // the server stops. Idempotent.
+  void Drain();
+
+ private:
+  ServerRunner(const ServerOptions& options, std::unique_ptr<grpc::Server> s,
+               int port);
+
+  const ServerOptions options_;
+  std::unique_ptr<grpc::Server> server_;
+  const int port_;
+  bool drained_ = false;
+};
+
+// Blocks SIGTERM and SIGINT in the calling thread and every thread it
+// creates afterwards, so WaitForShutdownSignal can take them synchronously.
+void BlockShutdownSignals();
+// Waits for SIGTERM or SIGINT; returns the signal number.
+int WaitForShutdownSignal();
+
+}  // namespace actioncache::rpc
+
+#endif  // ACTIONCACHE_RPC_SERVER_RUNNER_H_

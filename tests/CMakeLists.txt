@@ -1,0 +1,18 @@
+# ac_add_test(NAME SOURCES... LIBS ...): one GoogleTest binary, linked
+# against the libraries it tests (never recompiling their sources).
+function(ac_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  if(NOT T_LABELS)
+    set(T_LABELS unit)
+  endif()
+  gtest_discover_tests(${name} PROPERTIES LABELS "${T_LABELS}"
+                       DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_subdirectory(unit)
+if(ACTIONCACHE_BUILD_SERVICES)
+  add_subdirectory(integration)
+endif()
