@@ -119,6 +119,7 @@ int Serve() {
   const int sig = actioncache::rpc::WaitForShutdownSignal();
   spdlog::info("signal {}: draining", sig);
   (*runner)->Drain();
+  spdlog::info("drained");
   service.StartDraining();
   stop.Notify();
   maintenance.join();

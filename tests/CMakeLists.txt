@@ -14,5 +14,6 @@ endfunction()
 
 add_subdirectory(unit)
 if(ACTIONCACHE_BUILD_SERVICES)
+  add_subdirectory(support)
   add_subdirectory(integration)
 endif()

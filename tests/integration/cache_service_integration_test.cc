@@ -1,0 +1,238 @@
+// cache_service end to end: the real binary on a loopback port, driven
+// through RemoteCache and raw stubs.
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <atomic>
+#include <cmath>
+#include <thread>
+
+#include "absl/strings/str_cat.h"
+#include "actioncache/client/channel.h"
+#include "actioncache/common/splitmix64.h"
+#include "actioncache/rpc/tensor_codec.h"
+#include "actioncache/v1/cache_service.grpc.pb.h"
+#include "cache_service_process.h"
+
+namespace actioncache::testing {
+namespace {
+
+constexpr char kNs[] = "fleet";
+constexpr char kFp[] = "fp-test";
+constexpr int kDim = 32;
+
+cache::NamespaceConfig Config(int64_t capacity = 10000) {
+  cache::NamespaceConfig c;
+  c.key_space_fingerprint = kFp;
+  c.key_dim = kDim;
+  c.value_shape = {4, 2};
+  c.tau_levels = {0.9f};
+  c.capacity = capacity;
+  c.default_t_hit = 0.95f;
+  return c;
+}
+
+std::vector<float> RandomKey(SplitMix64& rng) {
+  std::vector<float> k(kDim);
+  for (float& x : k) x = static_cast<float>(rng.Next() >> 40) / (1 << 24) - 0.5f;
+  return k;
+}
+
+cache::StagedEntry Entry(SplitMix64& rng, int64_t step) {
+  return cache::StagedEntry{step, RandomKey(rng), std::vector<float>(8, step)};
+}
+
+class CacheServiceIntegrationTest : public ::testing::Test {
+ protected:
+  void SetUp() override { StartService({}); }
+  void StartService(std::vector<std::string> flags) {
+    dir_ = MakeTempDir("cache_service_it_");
+    service_ = std::make_unique<CacheServiceProcess>(dir_, std::move(flags));
+    ASSERT_TRUE(service_->Start().ok()) << service_->log_path();
+    cache_ = service_->Client();
+    ASSERT_TRUE(cache_->CreateNamespace(kNs, Config()).ok());
+  }
+  std::unique_ptr<v1::CacheService::Stub> Stub() {
+    client::ChannelOptions o;
+    o.target = service_->target();
+    return v1::CacheService::NewStub(client::MakeChannel(o));
+  }
+  v1::LookupRequest RawLookup(const std::vector<float>& key) {
+    v1::LookupRequest req;
+    req.set_namespace_name(kNs);
+    req.set_key_space_fingerprint(kFp);
+    rpc::EncodeFloat32(key, {static_cast<int64_t>(key.size())},
+                       req.mutable_key());
+    return req;
+  }
+  grpc::StatusCode Call(const v1::LookupRequest& req) {
+    grpc::ClientContext ctx;
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+    v1::LookupResponse resp;
+    return Stub()->Lookup(&ctx, req, &resp).error_code();
+  }
+
+  std::string dir_;
+  std::unique_ptr<CacheServiceProcess> service_;
+  std::unique_ptr<cache::Cache> cache_;
+  SplitMix64 rng_{42};
+};
+
+TEST_F(CacheServiceIntegrationTest, EpisodeMissesThenHitsAfterCommit) {
+  cache::StagedEntry e = Entry(rng_, 3);
+  auto miss = cache_->Lookup(kNs, kFp, e.key, {});
+  ASSERT_TRUE(miss.ok()) << miss.status();
+  EXPECT_FALSE(miss->hit);
+  ASSERT_TRUE(cache_->Stage(kNs, kFp, "ep-1", {e}).ok());
+  EXPECT_FALSE(cache_->Lookup(kNs, kFp, e.key, {})->hit);  // still pending
+  auto commit = cache_->Commit(kNs, "ep-1", "req-1");
+  ASSERT_TRUE(commit.ok()) << commit.status();
+  auto hit = cache_->Lookup(kNs, kFp, e.key, {});
+  ASSERT_TRUE(hit.ok());
+  EXPECT_TRUE(hit->hit);
+  EXPECT_EQ(hit->entry_id, commit->entry_ids[0]);
+  EXPECT_EQ(hit->value, e.value);
+  auto stats = cache_->GetStats(kNs);
+  EXPECT_EQ(stats->entries, 1);
+  EXPECT_EQ(stats->hits, 1);
+  EXPECT_EQ(stats->misses, 2);
+}
+
+TEST_F(CacheServiceIntegrationTest, MalformedTensorsGetInvalidArgument) {
+  const std::vector<float> key = RandomKey(rng_);
+  v1::LookupRequest bad_dtype = RawLookup(key);
+  bad_dtype.mutable_key()->set_dtype(v1::DTYPE_FLOAT64);
+  EXPECT_EQ(Call(bad_dtype), grpc::StatusCode::INVALID_ARGUMENT);
+  v1::LookupRequest short_data = RawLookup(key);
+  short_data.mutable_key()->mutable_data()->pop_back();
+  EXPECT_EQ(Call(short_data), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(Call(RawLookup(std::vector<float>(kDim + 1, 1.f))),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(Call(RawLookup(std::vector<float>(kDim, 0.f))),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  std::vector<float> nan_key = key;
+  nan_key[0] = std::nanf("");
+  EXPECT_EQ(Call(RawLookup(nan_key)), grpc::StatusCode::INVALID_ARGUMENT);
+  v1::LookupRequest bad_t = RawLookup(key);
+  bad_t.mutable_options()->set_t_hit(0.0f);
+  EXPECT_EQ(Call(bad_t), grpc::StatusCode::INVALID_ARGUMENT);
+}
+
+TEST_F(CacheServiceIntegrationTest, StateErrorsGetTheirCodes) {
+  const std::vector<float> key = RandomKey(rng_);
+  v1::LookupRequest unknown_ns = RawLookup(key);
+  unknown_ns.set_namespace_name("nope");
+  EXPECT_EQ(Call(unknown_ns), grpc::StatusCode::NOT_FOUND);
+  v1::LookupRequest wrong_fp = RawLookup(key);
+  wrong_fp.set_key_space_fingerprint("other-model");
+  EXPECT_EQ(Call(wrong_fp), grpc::StatusCode::FAILED_PRECONDITION);
+
+  ASSERT_TRUE(cache_->Stage(kNs, kFp, "ep-a", {Entry(rng_, 0)}).ok());
+  ASSERT_TRUE(cache_->Abort(kNs, "ep-a", "").ok());
+  EXPECT_EQ(cache_->Commit(kNs, "ep-a", "").status().code(),
+            absl::StatusCode::kFailedPrecondition);
+  EXPECT_EQ(cache_->Commit(kNs, "never-staged", "").status().code(),
+            absl::StatusCode::kNotFound);
+  EXPECT_EQ(
+      cache_->Stage(kNs, kFp, std::string(200, 'x'), {Entry(rng_, 0)})
+          .status()
+          .code(),
+      absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(cache_->CreateNamespace(kNs, Config(5)).status().code(),
+            absl::StatusCode::kAlreadyExists);
+  // None of the refused calls changed the namespace.
+  auto stats = cache_->GetStats(kNs);
+  EXPECT_EQ(stats->entries, 0);
+  EXPECT_EQ(stats->pending_entries, 0);
+}
+
+TEST_F(CacheServiceIntegrationTest, RepeatedCommitReplaysFirstAnswer) {
+  ASSERT_TRUE(
+      cache_->Stage(kNs, kFp, "ep", {Entry(rng_, 0), Entry(rng_, 1)}).ok());
+  auto first = cache_->Commit(kNs, "ep", "r");
+  auto second = cache_->Commit(kNs, "ep", "r");
+  ASSERT_TRUE(first.ok() && second.ok());
+  EXPECT_FALSE(first->replayed);
+  EXPECT_TRUE(second->replayed);
+  EXPECT_EQ(first->entry_ids, second->entry_ids);
+  EXPECT_EQ(cache_->GetStats(kNs)->entries, 2);
+}
+
+TEST_F(CacheServiceIntegrationTest, ManyConcurrentClientsStageAndCommit) {
+  constexpr int kClients = 8, kEpisodes = 12, kSteps = 4;
+  std::atomic<int> failures{0};
+  std::vector<std::thread> clients;
+  for (int c = 0; c < kClients; ++c) {
+    clients.emplace_back([&, c] {
+      std::unique_ptr<cache::Cache> cache = service_->Client();
+      SplitMix64 rng(1000 + c);
+      for (int e = 0; e < kEpisodes; ++e) {
+        const std::string ep = absl::StrCat("c", c, "-e", e);
+        for (int s = 0; s < kSteps; ++s) {
+          cache::StagedEntry entry = Entry(rng, s);
+          if (!cache->Lookup(kNs, kFp, entry.key, {}).ok() ||
+              !cache->Stage(kNs, kFp, ep, {entry}).ok()) {
+            ++failures;
+          }
+        }
+        const bool ok = e % 3 != 0 ? cache->Commit(kNs, ep, ep).ok()
+                                   : cache->Abort(kNs, ep, ep).ok();
+        if (!ok) ++failures;
+      }
+    });
+  }
+  for (auto& t : clients) t.join();
+  EXPECT_EQ(failures.load(), 0);
+  auto stats = cache_->GetStats(kNs);
+  ASSERT_TRUE(stats.ok());
+  const int commits = kClients * (kEpisodes - (kEpisodes + 2) / 3);
+  EXPECT_EQ(stats->commits, commits);
+  EXPECT_EQ(stats->aborts, kClients * kEpisodes - commits);
+  EXPECT_EQ(stats->entries, commits * kSteps);
+  EXPECT_EQ(stats->pending_entries, 0);
+}
+
+TEST_F(CacheServiceIntegrationTest, SigtermDrainsAndCommitsSurviveRestart) {
+  cache::StagedEntry e = Entry(rng_, 0);
+  ASSERT_TRUE(cache_->Stage(kNs, kFp, "ep", {e}).ok());
+  ASSERT_TRUE(cache_->Commit(kNs, "ep", "").ok());
+  auto code = service_->Stop(SIGTERM);
+  ASSERT_TRUE(code.ok());
+  EXPECT_EQ(*code, 0);
+  ASSERT_TRUE(service_->Start().ok());
+  cache_ = service_->Client();
+  auto r = cache_->Lookup(kNs, kFp, e.key, {});
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_TRUE(r->hit);
+  EXPECT_EQ(r->value, e.value);
+}
+
+TEST_F(CacheServiceIntegrationTest, LookupBatchAnswersInOrder) {
+  cache::StagedEntry a = Entry(rng_, 0), b = Entry(rng_, 1);
+  ASSERT_TRUE(cache_->Stage(kNs, kFp, "ep", {a, b}).ok());
+  ASSERT_TRUE(cache_->Commit(kNs, "ep", "").ok());
+  std::vector<float> keys = b.key;
+  const std::vector<float> miss = RandomKey(rng_);
+  keys.insert(keys.end(), miss.begin(), miss.end());
+  keys.insert(keys.end(), a.key.begin(), a.key.end());
+  auto r = cache_->LookupBatch(kNs, kFp, keys, {});
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_EQ(r->size(), 3u);
+  EXPECT_EQ((*r)[0].value, b.value);
+  EXPECT_FALSE((*r)[1].hit);
+  EXPECT_EQ((*r)[2].value, a.value);
+}
+
+class SmallMessageLimitTest : public CacheServiceIntegrationTest {
+ protected:
+  void SetUp() override { StartService({"--max_message_bytes=4096"}); }
+};
+
+TEST_F(SmallMessageLimitTest, OversizedMessageIsResourceExhausted) {
+  v1::LookupRequest req = RawLookup(std::vector<float>(2048, 1.f));
+  EXPECT_EQ(Call(req), grpc::StatusCode::RESOURCE_EXHAUSTED);
+}
+
+}  // namespace
+}  // namespace actioncache::testing
