@@ -1,1 +1,7 @@
-
+# Benchmarks: they report numbers (docs/PERFORMANCE.md), they assert nothing.
+if(ACTIONCACHE_BUILD_SERVICES)
+  add_executable(cache_lookup_bench cache_lookup_bench.cc)
+  target_link_libraries(cache_lookup_bench PRIVATE ac_cache ac_cache_grpc
+    ac_client ac_rpc absl::flags absl::flags_parse absl::flags_usage
+    absl::flags_usage_internal)
+endif()

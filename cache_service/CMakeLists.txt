@@ -6,6 +6,11 @@ add_library(ac_cache
   src/random_policy.cc
   src/flat_index.cc
   src/scan_kernels.cc
+  src/half_scan.cc
+  src/sqlite_db.cc
+  src/sqlite_schema.cc
+  src/sqlite_codec.cc
+  src/sqlite_tables.cc
   src/sqlite_store.cc
   src/checkpoint_codec.cc
   src/namespace_state.cc

@@ -4,15 +4,23 @@
 #include <cmath>
 #include <cstring>
 
+#include "half_scan.h"
 #include "scan_kernels.h"
 
 namespace actioncache::cache {
 
 FlatIndex::FlatIndex(int dim, int64_t value_size)
-    : dim_(dim), value_size_(value_size) {}
+    : dim_(dim),
+      value_size_(value_size),
+      use_half_(HalfScanSupported()),
+      half_stride_(HalfStride(dim)) {}
 
 void FlatIndex::Reserve(size_t slots) {
   keys_.reserve(slots * dim_);
+  if (use_half_) {
+    keys_half_.reserve(slots * half_stride_);
+    half_error_.reserve(slots);
+  }
   values_.reserve(slots * value_size_);
   ids_.reserve(slots);
   slot_of_.reserve(slots);
@@ -23,6 +31,11 @@ void FlatIndex::Add(EntryId id, const float* key, const float* value) {
   ids_.push_back(id);
   keys_.insert(keys_.end(), key, key + dim_);
   values_.insert(values_.end(), value, value + value_size_);
+  if (use_half_) {
+    const size_t base = keys_half_.size();
+    keys_half_.resize(base + half_stride_, 0);
+    half_error_.push_back(ToHalf(key, dim_, &keys_half_[base]));
+  }
 }
 
 bool FlatIndex::Remove(EntryId id) {
@@ -38,8 +51,18 @@ bool FlatIndex::Remove(EntryId id) {
                 sizeof(float) * value_size_);
     ids_[hole] = ids_[last];
     slot_of_[ids_[hole]] = hole;
+    if (use_half_) {
+      std::memcpy(&keys_half_[hole * half_stride_],
+                  &keys_half_[last * half_stride_],
+                  sizeof(uint16_t) * half_stride_);
+      half_error_[hole] = half_error_[last];
+    }
   }
   ids_.pop_back();
+  if (use_half_) {
+    keys_half_.resize(last * half_stride_);
+    half_error_.pop_back();
+  }
   keys_.resize(last * dim_);
   values_.resize(last * value_size_);
   return true;
@@ -47,8 +70,37 @@ bool FlatIndex::Remove(EntryId id) {
 
 std::optional<FlatIndex::Match> FlatIndex::TopOne(const float* query) const {
   if (ids_.empty()) return std::nullopt;
+  return use_half_ ? TopOneHalf(query) : TopOneExact(query);
+}
+
+std::optional<FlatIndex::Match> FlatIndex::TopOneExact(
+    const float* query) const {
   const ScanBest best = ScanTopOne(keys_.data(), ids_.size(), dim_, query);
   return Match{ids_[best.row], best.score, best.row};
+}
+
+std::optional<FlatIndex::Match> FlatIndex::TopOneHalf(
+    const float* query) const {
+  const size_t n = ids_.size();
+  std::vector<float> padded(half_stride_, 0.0f);
+  std::copy(query, query + dim_, padded.begin());
+  std::vector<float> approx(n);
+  ScoreHalf(keys_half_.data(), n, half_stride_, padded.data(), approx.data());
+  // gamma bounds the fp32 rounding of each approximate dot product.
+  const float gamma = static_cast<float>(dim_) * 0x1.0p-23f;
+  float lower = -3.0f;
+  for (size_t r = 0; r < n; ++r) {
+    lower = std::max(lower, approx[r] - half_error_[r]);
+  }
+  lower -= gamma;
+  Match best;
+  best.similarity = -3.0f;
+  for (size_t r = 0; r < n; ++r) {
+    if (approx[r] + half_error_[r] + gamma < lower) continue;
+    const float s = ScanDot(&keys_[r * dim_], query, dim_);
+    if (s > best.similarity) best = Match{ids_[r], s, r};
+  }
+  return best;
 }
 
 std::vector<std::optional<FlatIndex::Match>> FlatIndex::TopOneBatch(

@@ -23,7 +23,6 @@ namespace actioncache::cache {
 namespace {
 
 constexpr size_t kRowBlock = 4;
-constexpr size_t kQueryBlock = 4;
 
 // Scores rows [r0, r0 + m) (m <= 4) against one query into out[0..m).
 using BlockFn = void (*)(const float* keys, size_t r0, size_t m, int dim,
@@ -143,6 +142,12 @@ ScanBest ScanTopOne(const float* keys, size_t rows, int dim,
   return best;
 }
 
+float ScanDot(const float* a, const float* b, int dim) {
+  float s = 0;
+  Kernel()(a, 0, 1, dim, b, &s);
+  return s;
+}
+
 void ScanTopOneBatch(const float* keys, size_t rows, int dim,
                      const float* queries, size_t n, ScanBest* best) {
   const BlockFn block = Kernel();
@@ -155,7 +160,6 @@ void ScanTopOneBatch(const float* keys, size_t rows, int dim,
       for (size_t i = 0; i < m; ++i) Keep(best[q], r + i, s[i]);
     }
   }
-  (void)kQueryBlock;
 }
 
 }  // namespace actioncache::cache

@@ -16,6 +16,9 @@ struct ScanBest {
 ScanBest ScanTopOne(const float* keys, size_t rows, int dim,
                     const float* query);
 
+// Dot product of two dim-float vectors with the same kernel as the scans.
+float ScanDot(const float* a, const float* b, int dim);
+
 // ScanTopOne for n queries (n x dim) into best[0..n).
 void ScanTopOneBatch(const float* keys, size_t rows, int dim,
                      const float* queries, size_t n, ScanBest* best);

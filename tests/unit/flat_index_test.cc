@@ -567,11 +567,8 @@ TEST(NormalizeL2Test, VeryLargeAndVerySmallMagnitudes) {
   EXPECT_NEAR(Norm(max.data(), 2), 1.0, 1e-6);
 }
 
-// The contract is "unit norm unless the norm is zero or not finite", and
-// StagedEntry keys may have any non-zero norm. A vector whose norm is
-// below 1 / FLT_MAX (~2.9e-39, i.e. subnormal components) is neither, yet
-// NormalizeL2 rounds 1/norm to float, which overflows to +Inf, so it
-// returns true and leaves {+-Inf, NaN} behind.
+// StagedEntry keys may have any non-zero norm, including one below
+// 1 / FLT_MAX, where a float reciprocal of the norm would overflow.
 TEST(NormalizeL2Test, SubnormalVectorBecomesUnit) {
   std::vector<float> v = {1e-40f, 0.0f, -2e-40f};
   const double n0 = Norm(v.data(), v.size());
@@ -582,6 +579,51 @@ TEST(NormalizeL2Test, SubnormalVectorBecomesUnit) {
     EXPECT_NEAR(v[i], orig[i] / n0, 1e-5) << i;
   }
   EXPECT_NEAR(Norm(v.data(), v.size()), 1.0, 1e-5);
+}
+
+// Near-duplicate keys that differ by less than fp16 resolution: the fp16
+// pre-scan cannot tell them apart, so the exact fp32 rescoring must.
+TEST(FlatIndexTest, NearDuplicatesStillGiveTheExactTopOne) {
+  constexpr int kD = 500;
+  std::mt19937 gen(99);
+  std::normal_distribution<float> normal;
+  std::vector<float> base(kD);
+  for (float& x : base) x = normal(gen);
+  FlatIndex index(kD, 1);
+  std::vector<std::vector<float>> keys;
+  for (int i = 0; i < 300; ++i) {
+    std::vector<float> k = base;
+    for (float& x : k) x += 3e-3f * normal(gen);
+    ASSERT_TRUE(NormalizeL2(k.data(), kD));
+    const float v = static_cast<float>(i);
+    index.Add(i + 1, k.data(), &v);
+    keys.push_back(k);
+  }
+  for (int trial = 0; trial < 50; ++trial) {
+    std::vector<float> q = keys[trial * 5];
+    for (float& x : q) x += 1e-3f * normal(gen);
+    ASSERT_TRUE(NormalizeL2(q.data(), kD));
+    size_t want = 0;
+    double want_score = -2;
+    for (size_t i = 0; i < keys.size(); ++i) {
+      double s = 0;
+      for (int j = 0; j < kD; ++j) s += double(keys[i][j]) * q[j];
+      if (s > want_score) {
+        want_score = s;
+        want = i;
+      }
+    }
+    auto got = index.TopOne(q.data());
+    ASSERT_TRUE(got.has_value());
+    // Scores closer than fp32 rounding are a genuine tie.
+    double got_score = 0;
+    for (int j = 0; j < kD; ++j) {
+      got_score += double(keys[got->id - 1][j]) * q[j];
+    }
+    EXPECT_GE(got_score, want_score - 1e-6) << "trial " << trial;
+    EXPECT_NEAR(got->similarity, want_score, 1e-5);
+    if (want_score - got_score > 1e-6) EXPECT_EQ(got->id, want + 1);
+  }
 }
 
 }  // namespace

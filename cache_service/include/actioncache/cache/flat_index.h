@@ -7,12 +7,18 @@
 // Removal moves the last slot into the hole, keeping the matrix dense; an
 // eviction costs one O(d + value) copy and never rebuilds anything.
 //
+// Where the CPU converts fp16 in hardware, a lookup first scores every key
+// from an fp16 copy (half the bytes), then rescores in fp32 only the keys
+// whose error bound leaves them a chance of being the best; the result is
+// still the exact top-1 (proof in src/half_scan.h).
+//
 // Thread-safety: const methods may run concurrently with each other;
 // mutators need exclusive access (the owning namespace's mutex).
 #ifndef ACTIONCACHE_CACHE_FLAT_INDEX_H_
 #define ACTIONCACHE_CACHE_FLAT_INDEX_H_
 
 #include <cstddef>
+#include <cstdint>
 #include <optional>
 #include <vector>
 
@@ -55,9 +61,16 @@ class FlatIndex {
   int64_t value_size() const { return value_size_; }
 
  private:
+  std::optional<Match> TopOneExact(const float* query) const;
+  std::optional<Match> TopOneHalf(const float* query) const;
+
   const int dim_;
   const int64_t value_size_;
+  const bool use_half_;        // fp16 pre-scan available on this CPU
+  const int half_stride_;      // fp16 row length, padded to 16
   std::vector<float> keys_;    // size() x dim_
+  std::vector<uint16_t> keys_half_;  // size() x half_stride_, if use_half_
+  std::vector<float> half_error_;    // per slot: ||key - fp16(key)||
   std::vector<float> values_;  // size() x value_size_
   std::vector<EntryId> ids_;   // slot -> id
   absl::flat_hash_map<EntryId, size_t> slot_of_;

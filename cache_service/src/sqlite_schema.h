@@ -1,0 +1,31 @@
+// Connection settings and schema of the SQLite store (internal).
+//
+// On-disk format, schema version 1 (PRAGMA user_version):
+//   namespaces   one row per namespace: its config and DurableCounters.
+//   entries      committed entries; key / value are raw float32 BLOBs.
+//   episodes     decided episode outcomes; entry_ids is a raw uint64 BLOB.
+//   checkpoints  one opaque policy checkpoint per namespace.
+// BLOBs are little-endian (see sqlite_codec.h). Times are Unix
+// milliseconds; durations are milliseconds.
+#ifndef ACTIONCACHE_CACHE_SRC_SQLITE_SCHEMA_H_
+#define ACTIONCACHE_CACHE_SRC_SQLITE_SCHEMA_H_
+
+#include "absl/status/status.h"
+#include "actioncache/cache/store.h"
+#include "sqlite_db.h"
+
+namespace actioncache::cache::sqlite {
+
+// Sets the busy timeout, WAL journal mode, the synchronous level and
+// foreign keys (which DropNamespace's ON DELETE CASCADE needs); fails if
+// WAL or foreign keys cannot be had.
+absl::Status ConfigureConnection(Db& db, const SqliteStoreOptions& options);
+
+// Creates the schema in an empty file, or checks the version of an existing
+// one: FAILED_PRECONDITION for another version or for a database that is
+// not a store's.
+absl::Status EnsureSchema(Db& db);
+
+}  // namespace actioncache::cache::sqlite
+
+#endif  // ACTIONCACHE_CACHE_SRC_SQLITE_SCHEMA_H_
