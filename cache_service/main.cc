@@ -40,8 +40,9 @@ ABSL_FLAG(int32_t, io_threads, 4,
 ABSL_FLAG(int32_t, max_message_bytes, 16 << 20,
           "largest request or response in bytes (RESOURCE_EXHAUSTED above)");
 ABSL_FLAG(int32_t, max_batch_keys, 4096, "most keys in one LookupBatch");
-ABSL_FLAG(int64_t, drain_grace_ms, 10000,
-          "on SIGTERM, how long in-flight calls may take before cancellation");
+ABSL_FLAG(int64_t, drain_grace_ms, 5000,
+          "on SIGTERM, how long in-flight calls may take before cancellation; "
+          "idle client connections are closed at this deadline too");
 ABSL_FLAG(std::string, log_level, "info",
           "trace, debug, info, warn, error or off");
 

@@ -11,3 +11,32 @@ ac_add_test(cache_service_integration_test
 ac_add_test(cache_service_crash_test
   SOURCES cache_service_crash_test.cc
   LIBS ac_cache_service_process ac_client LABELS integration)
+
+# Test-only copy of the reflection protocol, in a binary that does not link
+# gRPC's reflection library (whose descriptors would clash with it).
+get_target_property(AC_GRPC_CPP_PLUGIN gRPC::grpc_cpp_plugin LOCATION)
+set(AC_REFLECTION_OUT ${CMAKE_CURRENT_BINARY_DIR}/gen)
+file(MAKE_DIRECTORY ${AC_REFLECTION_OUT})
+set(AC_REFLECTION_BASE ${AC_REFLECTION_OUT}/grpc/reflection/v1alpha/reflection)
+add_custom_command(
+  OUTPUT ${AC_REFLECTION_BASE}.pb.cc ${AC_REFLECTION_BASE}.pb.h
+         ${AC_REFLECTION_BASE}.grpc.pb.cc ${AC_REFLECTION_BASE}.grpc.pb.h
+  COMMAND protobuf::protoc --proto_path=${CMAKE_CURRENT_SOURCE_DIR}/proto
+    --cpp_out=${AC_REFLECTION_OUT} --grpc_out=${AC_REFLECTION_OUT}
+    --plugin=protoc-gen-grpc=${AC_GRPC_CPP_PLUGIN}
+    grpc/reflection/v1alpha/reflection.proto
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/proto/grpc/reflection/v1alpha/reflection.proto)
+add_library(ac_test_reflection_proto
+  ${AC_REFLECTION_BASE}.pb.cc ${AC_REFLECTION_BASE}.grpc.pb.cc)
+target_include_directories(ac_test_reflection_proto PUBLIC ${AC_REFLECTION_OUT})
+target_link_libraries(ac_test_reflection_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
+target_compile_options(ac_test_reflection_proto PRIVATE -w)
+
+ac_add_test(server_surface_test SOURCES server_surface_test.cc
+  LIBS ac_test_reflection_proto ac_proto ac_test_support LABELS integration)
+target_compile_definitions(server_surface_test PRIVATE
+  AC_CACHE_SERVICE_BIN="$<TARGET_FILE:cache_service>")
+add_dependencies(server_surface_test cache_service)
+
+ac_add_test(cache_service_impl_test SOURCES cache_service_impl_test.cc
+  LIBS ac_cache_grpc ac_client ac_rpc LABELS integration)

@@ -119,6 +119,36 @@ TEST_F(CacheServiceIntegrationTest, MalformedTensorsGetInvalidArgument) {
   EXPECT_EQ(Call(bad_t), grpc::StatusCode::INVALID_ARGUMENT);
 }
 
+TEST_F(CacheServiceIntegrationTest, StageChecksValueShapeAndDtype) {
+  auto stage = [&](v1::DType dtype, std::vector<int64_t> shape, size_t bytes) {
+    v1::StageRequest req;
+    req.set_namespace_name(kNs);
+    req.set_key_space_fingerprint(kFp);
+    req.set_episode_id("ep-shape");
+    v1::StagedEntry* e = req.add_entries();
+    const std::vector<float> key = RandomKey(rng_);
+    rpc::EncodeFloat32(key, {kDim}, e->mutable_key());
+    e->mutable_value()->set_dtype(dtype);
+    e->mutable_value()->mutable_shape()->Assign(shape.begin(), shape.end());
+    e->mutable_value()->set_data(std::string(bytes, '\0'));
+    grpc::ClientContext ctx;
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+    v1::StageResponse resp;
+    return Stub()->Stage(&ctx, req, &resp).error_code();
+  };
+  // The namespace's values are float32 [1, 4, 2] (one tau level).
+  EXPECT_EQ(stage(v1::DTYPE_FLOAT32, {1, 4, 2}, 32), grpc::StatusCode::OK);
+  EXPECT_EQ(stage(v1::DTYPE_FLOAT32, {1, 2, 4}, 32),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(stage(v1::DTYPE_FLOAT32, {8}, 32),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(stage(v1::DTYPE_FLOAT16, {1, 4, 2}, 16),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(stage(v1::DTYPE_UNSPECIFIED, {1, 4, 2}, 32),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(cache_->GetStats(kNs)->pending_entries, 1);
+}
+
 TEST_F(CacheServiceIntegrationTest, StateErrorsGetTheirCodes) {
   const std::vector<float> key = RandomKey(rng_);
   v1::LookupRequest unknown_ns = RawLookup(key);

@@ -16,7 +16,7 @@ absl::Status CacheServiceProcess::Start() {
   std::remove(port_file.c_str());
   std::vector<std::string> args = {
       "--listen=127.0.0.1:0", absl::StrCat("--port_file=", port_file),
-      absl::StrCat("--db_path=", dir_, "/cache.db"), "--log_level=info"};
+      absl::StrCat("--db_path=", dir_, "/cache.db"), "--log_level=info", "--drain_grace_ms=1000"};
   args.insert(args.end(), extra_flags_.begin(), extra_flags_.end());
   absl::StatusOr<Subprocess> p =
       Subprocess::Start(AC_CACHE_SERVICE_BIN, args, log_path());

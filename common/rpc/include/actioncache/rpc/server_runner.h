@@ -35,7 +35,7 @@ struct ServerOptions {
   int max_concurrent_streams = 0;
   // In-flight calls get this long to finish on shutdown before they are
   // cancelled.
-  absl::Duration drain_grace = absl::Seconds(10);
+  absl::Duration drain_grace = absl::Seconds(5);
   // Name reported by grpc.health.v1 besides "" (the whole server).
   std::string health_service;
 };
