@@ -95,11 +95,10 @@ class LocalCacheImpl final : public LocalCache {
                                       absl::Span<const float> key,
                                       const LookupOptions& options) override {
     ASSIGN_OR_RETURN(Ptr state, Find(ns));
-    if (key.size() != static_cast<size_t>(state->Info().config.key_dim)) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("key must have key_dim = ",
-                       state->Info().config.key_dim, " floats, got ",
-                       key.size()));
+    if (key.size() != static_cast<size_t>(state->key_dim())) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "key must have key_dim = ", state->key_dim(), " floats, got ",
+          key.size()));
     }
     ASSIGN_OR_RETURN(std::vector<LookupResult> r,
                      state->Lookup(fingerprint, key, options));

@@ -60,6 +60,7 @@ class NamespaceState {
   ~NamespaceState();
 
   NamespaceInfo Info() const;
+  int key_dim() const { return binding_.key_dim; }
   absl::StatusOr<NamespaceInfo> Update(const NamespaceUpdate& update);
   // Frees pending entries from the shared budget (the namespace is gone).
   int64_t ReleaseForDrop();

@@ -2,6 +2,9 @@
 
 #include <thread>
 
+#include "absl/container/flat_hash_map.h"
+#include "absl/synchronization/mutex.h"
+
 #include "actioncache/cache_grpc/proto_convert.h"
 #include "actioncache/common/status_macros.h"
 #include "actioncache/rpc/status.h"
@@ -19,7 +22,8 @@ void SetKey(absl::Span<const float> key, v1::Tensor* out) {
   rpc::EncodeFloat32(key, {d}, out);
 }
 
-// Thread-safety: the stub and options are immutable after construction.
+// Thread-safety: the stub and options are immutable after construction;
+// the namespace-layout memo is guarded by layout_mu_.
 class RemoteCache final : public cache::Cache {
  public:
   explicit RemoteCache(const RemoteCacheOptions& o)
@@ -94,8 +98,8 @@ class RemoteCache final : public cache::Cache {
   absl::StatusOr<std::vector<cache::LookupResult>> LookupBatch(
       absl::string_view ns, absl::string_view fingerprint,
       absl::Span<const float> keys, const cache::LookupOptions& o) override {
-    ASSIGN_OR_RETURN(cache::NamespaceInfo info, GetNamespace(ns));
-    const size_t d = info.config.key_dim;
+    ASSIGN_OR_RETURN(Layout layout, LayoutOf(ns));
+    const size_t d = layout.key_dim;
     if (keys.empty() || keys.size() % d != 0) {
       return absl::InvalidArgumentError("keys must hold n x key_dim floats");
     }
@@ -107,8 +111,9 @@ class RemoteCache final : public cache::Cache {
     }
     ToProto(o, req.mutable_options());
     v1::LookupBatchResponse resp;
-    RETURN_IF_ERROR(Call(&v1::CacheService::Stub::LookupBatch, req, &resp,
-                         options_.lookup_timeout));
+    RETURN_IF_ERROR(ForgetLayoutOnError(
+        ns, Call(&v1::CacheService::Stub::LookupBatch, req, &resp,
+                 options_.lookup_timeout)));
     std::vector<cache::LookupResult> out;
     for (const v1::LookupResponse& r : resp.results()) {
       ASSIGN_OR_RETURN(cache::LookupResult result, FromProto(r));
@@ -147,6 +152,36 @@ class RemoteCache final : public cache::Cache {
   }
 
  private:
+  // What encoding keys and values needs: immutable for a namespace's life.
+  struct Layout {
+    size_t key_dim = 0;
+    std::vector<int64_t> value_shape;  // [levels] + value_shape
+  };
+
+  // Fetched once per namespace; a call refused with INVALID_ARGUMENT or
+  // NOT_FOUND forgets it (the namespace may have been recreated).
+  absl::StatusOr<Layout> LayoutOf(absl::string_view ns) {
+    {
+      absl::MutexLock lock(&layout_mu_);
+      if (auto it = layouts_.find(ns); it != layouts_.end()) return it->second;
+    }
+    ASSIGN_OR_RETURN(cache::NamespaceInfo info, GetNamespace(ns));
+    Layout layout{static_cast<size_t>(info.config.key_dim),
+                  info.config.FullValueShape()};
+    absl::MutexLock lock(&layout_mu_);
+    layouts_[ns] = layout;
+    return layout;
+  }
+
+  absl::Status ForgetLayoutOnError(absl::string_view ns, absl::Status s) {
+    if (s.code() == absl::StatusCode::kInvalidArgument ||
+        s.code() == absl::StatusCode::kNotFound) {
+      absl::MutexLock lock(&layout_mu_);
+      layouts_.erase(ns);
+    }
+    return s;
+  }
+
   template <typename Req, typename Resp>
   using Method = grpc::Status (v1::CacheService::Stub::*)(grpc::ClientContext*,
                                                            const Req&, Resp*);
@@ -177,13 +212,14 @@ class RemoteCache final : public cache::Cache {
 
   const RemoteCacheOptions options_;
   std::unique_ptr<v1::CacheService::Stub> stub_;
+  absl::Mutex layout_mu_;
+  absl::flat_hash_map<std::string, Layout> layouts_ ABSL_GUARDED_BY(layout_mu_);
 };
 
 absl::StatusOr<int64_t> RemoteCache::Stage(
     absl::string_view ns, absl::string_view fingerprint,
     absl::string_view episode_id, std::vector<cache::StagedEntry> entries) {
-  ASSIGN_OR_RETURN(cache::NamespaceInfo info, GetNamespace(ns));
-  const std::vector<int64_t> value_shape = info.config.FullValueShape();
+  ASSIGN_OR_RETURN(Layout layout, LayoutOf(ns));
   v1::StageRequest req;
   req.set_namespace_name(std::string(ns));
   req.set_key_space_fingerprint(std::string(fingerprint));
@@ -192,10 +228,11 @@ absl::StatusOr<int64_t> RemoteCache::Stage(
     v1::StagedEntry* out = req.add_entries();
     out->set_step(e.step);
     SetKey(e.key, out->mutable_key());
-    rpc::EncodeFloat32(e.value, value_shape, out->mutable_value());
+    rpc::EncodeFloat32(e.value, layout.value_shape, out->mutable_value());
   }
   v1::StageResponse resp;
-  RETURN_IF_ERROR(Call(&v1::CacheService::Stub::Stage, req, &resp));
+  RETURN_IF_ERROR(
+      ForgetLayoutOnError(ns, Call(&v1::CacheService::Stub::Stage, req, &resp)));
   return resp.pending_entries();
 }
 
