@@ -37,6 +37,7 @@ endif()
 
 add_subdirectory(common)
 add_subdirectory(cache_service)
+add_subdirectory(server)
 if(ACTIONCACHE_BUILD_SERVICES)
   add_subdirectory(proto)
   add_subdirectory(client)

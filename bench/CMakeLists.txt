@@ -5,3 +5,6 @@ if(ACTIONCACHE_BUILD_SERVICES)
     ac_client ac_rpc absl::flags absl::flags_parse absl::flags_usage
     absl::flags_usage_internal)
 endif()
+
+add_executable(projection_bench projection_bench.cc)
+target_link_libraries(projection_bench PRIVATE ac_engine absl::flags absl::flags_parse)

@@ -3,3 +3,5 @@ ac_add_test(replacement_policy_test SOURCES replacement_policy_test.cc LIBS ac_c
 ac_add_test(flat_index_test SOURCES flat_index_test.cc LIBS ac_cache)
 ac_add_test(sqlite_store_test SOURCES sqlite_store_test.cc LIBS ac_cache)
 ac_add_test(cache_test SOURCES cache_test.cc LIBS ac_cache)
+ac_add_test(key_projection_test SOURCES key_projection_test.cc LIBS ac_engine)
+ac_add_test(flow_sampler_test SOURCES flow_sampler_test.cc LIBS ac_engine)

@@ -17,12 +17,15 @@ class SplitMix64 {
  public:
   explicit SplitMix64(uint64_t seed) : state_(seed) {}
 
-  uint64_t Next() {
-    uint64_t z = (state_ += 0x9E3779B97F4A7C15ULL);
+  // SplitMix64's output function: a bijective 64-bit mixer, also used to
+  // derive independent seeds (e.g. one per projection row).
+  static uint64_t Mix(uint64_t z) {
     z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
     z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
     return z ^ (z >> 31);
   }
+
+  uint64_t Next() { return Mix(state_ += 0x9E3779B97F4A7C15ULL); }
 
   // Uniform integer in [0, bound), bound >= 1, by Lemire's multiply-shift
   // with rejection (exactly uniform, specified to the bit).

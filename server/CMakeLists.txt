@@ -1,0 +1,2 @@
+# The policy server: the engine (no gRPC) and, later, the PolicyService.
+add_subdirectory(engine)

@@ -1,0 +1,10 @@
+# ac_engine: the inference engine (key projection, flow sampler, batching;
+# the LibTorch model backend joins it). Builds without gRPC.
+add_library(ac_engine
+  src/key_projection.cc
+  src/fingerprint.cc
+  src/flow_sampler.cc)
+target_include_directories(ac_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(ac_engine PUBLIC ac_common absl::status absl::statusor
+  absl::strings absl::str_format absl::span)
+set_source_files_properties(src/key_projection.cc PROPERTIES COMPILE_OPTIONS "-O3")
