@@ -15,6 +15,7 @@ endif()
 option(ACTIONCACHE_BUILD_SERVICES "Build the gRPC services, client and CLI" ON)
 option(ACTIONCACHE_BUILD_TESTS "Build the tests" ON)
 option(ACTIONCACHE_BUILD_BENCH "Build the benchmarks" ON)
+option(ACTIONCACHE_WITH_TORCH "Build the LibTorch model backend" ON)
 
 add_compile_options(-Wall -Wextra)
 
@@ -23,6 +24,12 @@ find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
 find_package(spdlog REQUIRED)
+
+if(ACTIONCACHE_WITH_TORCH)
+  # Point CMAKE_PREFIX_PATH (or Torch_DIR) at another LibTorch, e.g. the
+  # CUDA one under a PyTorch install, to build the engine against it.
+  find_package(Torch REQUIRED)
+endif()
 
 if(ACTIONCACHE_BUILD_SERVICES)
   find_package(Protobuf REQUIRED)

@@ -3,8 +3,17 @@
 add_library(ac_engine
   src/key_projection.cc
   src/fingerprint.cc
-  src/flow_sampler.cc)
+  src/flow_sampler.cc
+  src/model.cc)
 target_include_directories(ac_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ac_engine PUBLIC ac_common absl::status absl::statusor
   absl::strings absl::str_format absl::span)
 set_source_files_properties(src/key_projection.cc PROPERTIES COMPILE_OPTIONS "-O3")
+
+# ac_engine_torch: the TorchScript model backend. The only target that
+# compiles against LibTorch headers.
+if(ACTIONCACHE_WITH_TORCH)
+  add_library(ac_engine_torch src/torchscript_backend.cc)
+  target_link_libraries(ac_engine_torch PUBLIC ac_engine PRIVATE ${TORCH_LIBRARIES})
+  target_include_directories(ac_engine_torch PRIVATE ${TORCH_INCLUDE_DIRS})
+endif()

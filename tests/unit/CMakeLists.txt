@@ -5,3 +5,11 @@ ac_add_test(sqlite_store_test SOURCES sqlite_store_test.cc LIBS ac_cache)
 ac_add_test(cache_test SOURCES cache_test.cc LIBS ac_cache)
 ac_add_test(key_projection_test SOURCES key_projection_test.cc LIBS ac_engine)
 ac_add_test(flow_sampler_test SOURCES flow_sampler_test.cc LIBS ac_engine)
+if(ACTIONCACHE_WITH_TORCH)
+  ac_add_test(torchscript_backend_test SOURCES torchscript_backend_test.cc
+    LIBS ac_engine_torch)
+  add_dependencies(torchscript_backend_test test_models)
+  target_compile_definitions(torchscript_backend_test PRIVATE
+    AC_PYTHON_POLICY="${AC_TEST_MODELS}/python_policy.pt"
+    AC_CPP_POLICY="${AC_TEST_MODELS}/cpp_policy.pt")
+endif()

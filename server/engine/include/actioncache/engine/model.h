@@ -1,0 +1,105 @@
+// The model contract (DESIGN section 3) as the engine sees it, with no
+// LibTorch types: observations as host tensors, the model's metadata, and
+// the ModelBackend interface a TorchScript file (or a fake in tests) is
+// served through.
+//
+//   ASSIGN_OR_RETURN(auto model, LoadTorchScriptModel(options));
+//   RETURN_IF_ERROR(ValidateObservation(model->info(), obs));
+//   ASSIGN_OR_RETURN(auto encoded, model->Encode({&obs}));
+//   ASSIGN_OR_RETURN(auto keys, model->ProjectKeys(*encoded, projection));
+//   RETURN_IF_ERROR(model->Velocity(*encoded, rows, x, tau, v));
+#ifndef ACTIONCACHE_ENGINE_MODEL_H_
+#define ACTIONCACHE_ENGINE_MODEL_H_
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "absl/types/span.h"
+#include "actioncache/engine/flow_sampler.h"
+#include "actioncache/engine/key_projection.h"
+
+namespace actioncache::engine {
+
+enum class DType { kFloat32, kFloat16, kBFloat16, kFloat64, kUInt8, kInt32,
+                   kInt64, kBool };
+
+size_t DTypeSize(DType dtype);
+absl::string_view DTypeName(DType dtype);  // "float32", "uint8", ...
+absl::StatusOr<DType> ParseDType(absl::string_view name);
+
+// One named model input, without the batch dimension.
+struct TensorSpec {
+  std::string name;
+  DType dtype = DType::kFloat32;
+  std::vector<int64_t> shape;
+  // uint8 [H, W, 3]: a camera image (may arrive as JPEG).
+  bool is_image() const;
+};
+
+struct ModelInfo {
+  std::string model_name;
+  int action_horizon = 0;  // H
+  int action_dim = 0;      // A
+  int num_steps = 0;       // N, the full NFE
+  TimeConvention time_convention = TimeConvention::kNoiseAt0;
+  std::vector<TensorSpec> observation_spec;
+  int64_t key_source_dim = 0;  // D, measured by a warm-up encode
+  std::string device;          // "cpu" or "cuda:N"
+
+  int chunk_size() const { return action_horizon * action_dim; }
+};
+
+// A host tensor: little-endian, row-major bytes.
+struct HostTensor {
+  DType dtype = DType::kFloat32;
+  std::vector<int64_t> shape;
+  std::string data;
+};
+
+struct Observation {
+  std::map<std::string, HostTensor> tensors;
+  std::string instruction;
+};
+
+// INVALID_ARGUMENT unless `obs` has exactly the spec's names, each with
+// its dtype, shape and byte count, floating-point values all finite, and
+// an instruction of at most 4,096 bytes.
+absl::Status ValidateObservation(const ModelInfo& info, const Observation& obs);
+
+// encode() outputs for a batch, kept wherever the model runs (on the GPU
+// for a CUDA model). Owned by the caller; used with the backend that made it.
+class EncodedBatch {
+ public:
+  virtual ~EncodedBatch() = default;
+  virtual int batch_size() const = 0;
+};
+
+// Thread-safety: implementations serialise their own calls; Encode,
+// ProjectKeys and Velocity may be called from any thread.
+class ModelBackend {
+ public:
+  virtual ~ModelBackend() = default;
+  virtual const ModelInfo& info() const = 0;
+
+  // encode(obs, instruction) over a batch of validated observations.
+  virtual absl::StatusOr<std::unique_ptr<EncodedBatch>> Encode(
+      absl::Span<const Observation* const> batch) = 0;
+  // k = R h for every row's key_source, where the model runs; returns
+  // batch x d floats on the host.
+  virtual absl::StatusOr<std::vector<float>> ProjectKeys(
+      const EncodedBatch& encoded, const KeyProjection& projection) = 0;
+  // velocity(x, tau, cond[rows]): x and v hold rows.size() chunks.
+  virtual absl::Status Velocity(const EncodedBatch& encoded,
+                                absl::Span<const int> rows,
+                                absl::Span<const float> x,
+                                absl::Span<const float> tau,
+                                absl::Span<float> v) = 0;
+};
+
+}  // namespace actioncache::engine
+
+#endif  // ACTIONCACHE_ENGINE_MODEL_H_

@@ -1,0 +1,42 @@
+// A ModelBackend for TorchScript files meeting the model contract
+// (DESIGN section 3), whether saved by Python's torch.jit.save or built
+// in C++. The file must provide:
+//
+//   encode(obs: Dict[str, Tensor], instruction: str) -> Dict[str, Tensor]
+//       with "key_source" [B, D] among the outputs, all batched on dim 0;
+//   velocity(x: Tensor[B, H, A], tau: Tensor[B],
+//            cond: Dict[str, Tensor]) -> Tensor[B, H, A];
+//   attributes model_name: str, action_horizon: int, action_dim: int,
+//       num_steps: int, time_convention: str ("noise_at_0"/"noise_at_1"),
+//       observation_spec: List[Tuple[str, str, List[int]]]
+//       (name, dtype name such as "float32" or "uint8", shape without B).
+//
+// Loading runs one warm-up encode and velocity on zero inputs, which
+// measures D and checks the output shapes, so a broken model fails at
+// start-up rather than on a robot's first call. LibTorch exceptions never
+// leave the backend: every failure is an absl::Status.
+#ifndef ACTIONCACHE_ENGINE_TORCHSCRIPT_BACKEND_H_
+#define ACTIONCACHE_ENGINE_TORCHSCRIPT_BACKEND_H_
+
+#include <memory>
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "actioncache/engine/model.h"
+
+namespace actioncache::engine {
+
+struct TorchScriptOptions {
+  std::string path;
+  // "cpu" or "cuda:N".
+  std::string device = "cpu";
+  // LibTorch intra-op threads (process-wide); 0 leaves LibTorch's setting.
+  int threads = 0;
+};
+
+absl::StatusOr<std::unique_ptr<ModelBackend>> LoadTorchScriptModel(
+    const TorchScriptOptions& options);
+
+}  // namespace actioncache::engine
+
+#endif  // ACTIONCACHE_ENGINE_TORCHSCRIPT_BACKEND_H_

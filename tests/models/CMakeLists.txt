@@ -1,0 +1,23 @@
+# Test models: one written in Python and saved with torch.jit.save (needs
+# Debian's python3-torch), one built in C++ with torch::jit::Module.
+find_program(AC_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+set(AC_TEST_MODELS ${CMAKE_CURRENT_BINARY_DIR})
+
+add_executable(make_cpp_policy make_cpp_policy.cc)
+target_link_libraries(make_cpp_policy PRIVATE ${TORCH_LIBRARIES})
+target_include_directories(make_cpp_policy PRIVATE ${TORCH_INCLUDE_DIRS})
+
+add_custom_command(
+  OUTPUT ${AC_TEST_MODELS}/python_policy.pt
+  COMMAND ${AC_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/make_python_policy.py
+          ${AC_TEST_MODELS}/python_policy.pt
+  DEPENDS make_python_policy.py
+  COMMENT "torch.jit.save python_policy.pt")
+add_custom_command(
+  OUTPUT ${AC_TEST_MODELS}/cpp_policy.pt
+  COMMAND make_cpp_policy ${AC_TEST_MODELS}/cpp_policy.pt
+  DEPENDS make_cpp_policy
+  COMMENT "torch::jit::Module::save cpp_policy.pt")
+add_custom_target(test_models ALL DEPENDS
+  ${AC_TEST_MODELS}/python_policy.pt ${AC_TEST_MODELS}/cpp_policy.pt)
+set(AC_TEST_MODELS ${AC_TEST_MODELS} PARENT_SCOPE)

@@ -1,0 +1,174 @@
+// The TorchScript backend on two analytic models: one written in Python
+// and saved with torch.jit.save, one built in C++. Both must load and
+// serve unchanged; their outputs are checked against closed forms.
+#include "actioncache/engine/torchscript_backend.h"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <fstream>
+
+#include "actioncache/engine/flow_sampler.h"
+
+namespace actioncache::engine {
+namespace {
+
+HostTensor Floats(std::vector<float> v, std::vector<int64_t> shape) {
+  HostTensor t{DType::kFloat32, std::move(shape), {}};
+  t.data.assign(reinterpret_cast<const char*>(v.data()), v.size() * 4);
+  return t;
+}
+
+Observation PythonObs(std::vector<float> state, uint8_t pixel,
+                      std::string instruction) {
+  Observation o;
+  o.tensors["state"] = Floats(std::move(state), {4});
+  o.tensors["camera"] = HostTensor{DType::kUInt8, {8, 8, 3},
+                                   std::string(8 * 8 * 3, char(pixel))};
+  o.instruction = std::move(instruction);
+  return o;
+}
+
+std::unique_ptr<ModelBackend> Load(const std::string& path) {
+  auto m = LoadTorchScriptModel({path, "cpu", 1});
+  EXPECT_TRUE(m.ok()) << m.status();
+  return m.ok() ? std::move(*m) : nullptr;
+}
+
+TEST(TorchScriptBackendTest, PythonModelMetadataAndSpec) {
+  auto m = Load(AC_PYTHON_POLICY);
+  ASSERT_TRUE(m);
+  const ModelInfo& info = m->info();
+  EXPECT_EQ(info.model_name, "python-test-policy");
+  EXPECT_EQ(info.action_horizon, 4);
+  EXPECT_EQ(info.action_dim, 2);
+  EXPECT_EQ(info.num_steps, 10);
+  EXPECT_EQ(info.time_convention, TimeConvention::kNoiseAt1);
+  EXPECT_EQ(info.key_source_dim, 64);
+  ASSERT_EQ(info.observation_spec.size(), 2u);
+  EXPECT_EQ(info.observation_spec[1].name, "camera");
+  EXPECT_TRUE(info.observation_spec[1].is_image());
+}
+
+TEST(TorchScriptBackendTest, PythonModelEncodesVelocityAndKeys) {
+  auto m = Load(AC_PYTHON_POLICY);
+  ASSERT_TRUE(m);
+  // Rows with different instructions are encoded in separate groups and
+  // must come back in request order.
+  Observation a = PythonObs({1, 2, 3, 4}, 255, "press red");  // bias 10 + 9
+  Observation b = PythonObs({0, 0, 0, 1}, 0, "go");           // bias 1 + 2
+  Observation c = PythonObs({1, 1, 1, 1}, 51, "press red");   // bias 4 + 9
+  const Observation* batch[] = {&a, &b, &c};
+  auto enc = m->Encode(batch);
+  ASSERT_TRUE(enc.ok()) << enc.status();
+  EXPECT_EQ((*enc)->batch_size(), 3);
+  const int rows[] = {2, 0};
+  std::vector<float> x(2 * 8, 1.0f), v(x.size());
+  const float tau[] = {0.5f, 0.25f};
+  ASSERT_TRUE(m->Velocity(**enc, rows, x, tau, absl::MakeSpan(v)).ok());
+  EXPECT_FLOAT_EQ(v[0], -1 + 13 + 0.5f);   // row 2
+  EXPECT_FLOAT_EQ(v[8], -1 + 19 + 0.25f);  // row 0
+
+  auto proj = KeyProjection::Create({64, 16, 0.25, 3});
+  ASSERT_TRUE(proj.ok());
+  auto keys = m->ProjectKeys(**enc, **proj);
+  ASSERT_TRUE(keys.ok()) << keys.status();
+  ASSERT_EQ(keys->size(), 3u * 16);
+  std::vector<float> h(64, 1.0f), want(16);  // row a: state, then 255/255
+  for (int i = 0; i < 4; ++i) h[i] = static_cast<float>(i + 1);
+  (*proj)->Project(h.data(), want.data());
+  for (int r = 0; r < 16; ++r) EXPECT_NEAR((*keys)[r], want[r], 1e-5);
+}
+
+// The sampler over the real backend: dx/dt = -x + b + t from x0 under
+// the noise_at_1 grid, against the same Euler recurrence computed here.
+TEST(TorchScriptBackendTest, SamplerOverBackendMatchesEulerRecurrence) {
+  auto m = Load(AC_PYTHON_POLICY);
+  ASSERT_TRUE(m);
+  Observation a = PythonObs({0.5f, 0, 0, 0}, 0, "");  // bias 0.5
+  const Observation* batch[] = {&a};
+  auto enc = m->Encode(batch);
+  ASSERT_TRUE(enc.ok());
+  struct Fn : VelocityFn {
+    ModelBackend* m;
+    const EncodedBatch* e;
+    absl::Status Velocity(absl::Span<const int> rows, absl::Span<const float> x,
+                          absl::Span<const float> tau,
+                          absl::Span<float> v) override {
+      return m->Velocity(*e, rows, x, tau, v);
+    }
+  } fn;
+  fn.m = m.get();
+  fn.e = enc->get();
+  std::vector<float> x0(8, 2.0f);
+  auto r = SampleBatch(fn, TimeConvention::kNoiseAt1, 10, 8,
+                       {SampleRequest{0, x0, {9}}});
+  ASSERT_TRUE(r.ok()) << r.status();
+  float x = 2.0f;
+  float x9 = 0;
+  for (int k = 0; k < 10; ++k) {
+    const float t = 1.0f - k / 10.0f;
+    x += -0.1f * (-x + 0.5f + t);
+    if (k == 8) x9 = x;
+  }
+  EXPECT_NEAR((*r)[0].actions[3], x, 1e-5);
+  EXPECT_NEAR((*r)[0].captured[0][3], x9, 1e-5);
+}
+
+TEST(TorchScriptBackendTest, CppBuiltModelServes) {
+  auto m = Load(AC_CPP_POLICY);
+  ASSERT_TRUE(m);
+  EXPECT_EQ(m->info().model_name, "cpp-test-policy");
+  EXPECT_EQ(m->info().time_convention, TimeConvention::kNoiseAt0);
+  EXPECT_EQ(m->info().key_source_dim, 3);
+  Observation o;
+  o.tensors["state"] = Floats({3, 0, 0}, {3});
+  const Observation* batch[] = {&o};
+  auto enc = m->Encode(batch);
+  ASSERT_TRUE(enc.ok());
+  const int rows[] = {0};
+  std::vector<float> x = {1, 2, 3}, v(3);
+  const float tau[] = {0.5f};
+  ASSERT_TRUE(m->Velocity(**enc, rows, x, tau, absl::MakeSpan(v)).ok());
+  EXPECT_FLOAT_EQ(v[0], 2 * (3 - 1) * 0.5f);
+  EXPECT_FLOAT_EQ(v[2], 0.0f);
+}
+
+TEST(TorchScriptBackendTest, BadFilesAreErrorsNotCrashes) {
+  EXPECT_FALSE(LoadTorchScriptModel({"/nonexistent/model.pt", "cpu", 1}).ok());
+  const std::string junk = ::testing::TempDir() + "/junk.pt";
+  std::ofstream(junk) << "not a model";
+  auto r = LoadTorchScriptModel({junk, "cpu", 1});
+  EXPECT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kInternal);
+}
+
+TEST(ObservationTest, ValidationRejectsWhatTheSpecForbids) {
+  ModelInfo info;
+  info.observation_spec = {{"state", DType::kFloat32, {4}},
+                           {"camera", DType::kUInt8, {8, 8, 3}}};
+  EXPECT_TRUE(ValidateObservation(info, PythonObs({1, 2, 3, 4}, 0, "x")).ok());
+  Observation missing = PythonObs({1, 2, 3, 4}, 0, "");
+  missing.tensors.erase("camera");
+  EXPECT_EQ(ValidateObservation(info, missing).code(),
+            absl::StatusCode::kInvalidArgument);
+  Observation extra = PythonObs({1, 2, 3, 4}, 0, "");
+  extra.tensors["depth"] = Floats({1}, {1});
+  EXPECT_FALSE(ValidateObservation(info, extra).ok());
+  Observation shape = PythonObs({1, 2, 3, 4}, 0, "");
+  shape.tensors["state"] = Floats({1, 2, 3, 4}, {2, 2});
+  EXPECT_FALSE(ValidateObservation(info, shape).ok());
+  Observation dtype = PythonObs({1, 2, 3, 4}, 0, "");
+  dtype.tensors["state"].dtype = DType::kInt32;
+  EXPECT_FALSE(ValidateObservation(info, dtype).ok());
+  Observation nan = PythonObs({1, std::nanf(""), 3, 4}, 0, "");
+  EXPECT_FALSE(ValidateObservation(info, nan).ok());
+  Observation bytes = PythonObs({1, 2, 3, 4}, 0, "");
+  bytes.tensors["camera"].data.pop_back();
+  EXPECT_FALSE(ValidateObservation(info, bytes).ok());
+  Observation longtext = PythonObs({1, 2, 3, 4}, 0, std::string(5000, 'a'));
+  EXPECT_FALSE(ValidateObservation(info, longtext).ok());
+}
+
+}  // namespace
+}  // namespace actioncache::engine
