@@ -4,9 +4,11 @@ add_library(ac_engine
   src/key_projection.cc
   src/fingerprint.cc
   src/flow_sampler.cc
-  src/model.cc)
+  src/model.cc
+  src/cache_binding.cc
+  src/policy_engine.cc)
 target_include_directories(ac_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(ac_engine PUBLIC ac_common absl::status absl::statusor
+target_link_libraries(ac_engine PUBLIC ac_common ac_cache absl::status absl::statusor
   absl::strings absl::str_format absl::span)
 set_source_files_properties(src/key_projection.cc PROPERTIES COMPILE_OPTIONS "-O3")
 

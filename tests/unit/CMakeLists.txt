@@ -13,3 +13,4 @@ if(ACTIONCACHE_WITH_TORCH)
     AC_PYTHON_POLICY="${AC_TEST_MODELS}/python_policy.pt"
     AC_CPP_POLICY="${AC_TEST_MODELS}/cpp_policy.pt")
 endif()
+ac_add_test(policy_engine_test SOURCES policy_engine_test.cc LIBS ac_engine)

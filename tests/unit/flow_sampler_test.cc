@@ -97,17 +97,26 @@ TEST(FlowSamplerTest, ZeroStepsReturnTheCachedChunk) {
   EXPECT_TRUE(f.calls.empty());
 }
 
-TEST(FlowSamplerTest, HitsJoinTheBatchAtTheirStep) {
+TEST(FlowSamplerTest, HitsShareTheFirstCallsAndLeaveEarly) {
   FieldFn f([](float x, float t) { return x * t + 1; });
   std::vector<SampleRequest> reqs = {Miss({1.0f}), SampleRequest{9, {2.0f}, {}},
                                      SampleRequest{8, {3.0f}, {}},
-                                     Miss({4.0f})};
-  auto batched = SampleBatch(f, TimeConvention::kNoiseAt0, 10, 1, reqs);
+                                     Miss({4.0f}), SampleRequest{10, {5.0f}, {}}};
+  std::vector<std::pair<size_t, size_t>> done;  // (row, calls made so far)
+  auto batched = SampleBatch(f, TimeConvention::kNoiseAt0, 10, 1, reqs,
+                             [&](size_t i, const SampleResult&) {
+                               done.emplace_back(i, f.calls.size());
+                             });
   ASSERT_TRUE(batched.ok());
-  ASSERT_EQ(f.calls.size(), 10u);  // one velocity call per grid step
-  EXPECT_EQ(f.calls[0], (std::vector<int>{0, 3}));
-  EXPECT_EQ(f.calls[8], (std::vector<int>{0, 2, 3}));
-  EXPECT_EQ(f.calls[9], (std::vector<int>{0, 1, 2, 3}));
+  ASSERT_EQ(f.calls.size(), 10u);  // one velocity call per iteration
+  EXPECT_EQ(f.calls[0], (std::vector<int>{0, 1, 2, 3}));
+  EXPECT_EQ(f.calls[1], (std::vector<int>{0, 2, 3}));
+  EXPECT_EQ(f.calls[2], (std::vector<int>{0, 3}));
+  // N_hit = 0 is done before any call, N_hit = 1 after one, 2 after two.
+  ASSERT_EQ(done.size(), 5u);
+  EXPECT_EQ(done[0], std::make_pair(size_t{4}, size_t{0}));
+  EXPECT_EQ(done[1], std::make_pair(size_t{1}, size_t{1}));
+  EXPECT_EQ(done[2], std::make_pair(size_t{2}, size_t{2}));
   for (size_t i = 0; i < reqs.size(); ++i) {
     FieldFn alone([](float x, float t) { return x * t + 1; });
     auto single = SampleBatch(alone, TimeConvention::kNoiseAt0, 10, 1, {reqs[i]});

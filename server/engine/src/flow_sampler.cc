@@ -64,40 +64,48 @@ float GridTime(TimeConvention c, int num_steps, int k) {
 
 absl::StatusOr<std::vector<SampleResult>> SampleBatch(
     VelocityFn& velocity, TimeConvention convention, int num_steps, int chunk,
-    std::vector<SampleRequest> requests) {
+    std::vector<SampleRequest> requests, const RowDone& on_done) {
   RETURN_IF_ERROR(ValidateRequests(num_steps, chunk, requests));
   const size_t n = requests.size();
   std::vector<SampleResult> out(n);
-  int first = num_steps;
+  int iterations = 0;
+  auto finish = [&](size_t i) {
+    out[i].actions = requests[i].x;
+    if (on_done) on_done(i, out[i]);
+  };
   for (size_t i = 0; i < n; ++i) {
     out[i].captured.resize(requests[i].capture_steps.size());
     Capture(requests[i], requests[i].start_step, requests[i].x, out[i]);
-    first = std::min(first, requests[i].start_step);
+    iterations = std::max(iterations, num_steps - requests[i].start_step);
+    if (requests[i].start_step == num_steps) finish(i);
   }
   std::vector<int> rows;
-  std::vector<float> x, tau, v;
-  for (int k = first; k < num_steps; ++k) {
+  std::vector<float> x, tau, dt, v;
+  for (int j = 0; j < iterations; ++j) {
     rows.clear();
     x.clear();
+    tau.clear();
+    dt.clear();
     for (size_t i = 0; i < n; ++i) {
-      if (requests[i].start_step > k) continue;
+      const int k = requests[i].start_step + j;
+      if (k >= num_steps) continue;
       rows.push_back(static_cast<int>(i));
       x.insert(x.end(), requests[i].x.begin(), requests[i].x.end());
+      tau.push_back(GridTime(convention, num_steps, k));
+      dt.push_back(GridTime(convention, num_steps, k + 1) - tau.back());
     }
-    const float t = GridTime(convention, num_steps, k);
-    const float dt = GridTime(convention, num_steps, k + 1) - t;
-    tau.assign(rows.size(), t);
     v.resize(x.size());
     RETURN_IF_ERROR(velocity.Velocity(rows, x, tau, absl::MakeSpan(v)));
-    for (size_t j = 0; j < rows.size(); ++j) {
-      SampleRequest& r = requests[rows[j]];
-      const float* vj = &v[j * chunk];
-      for (int e = 0; e < chunk; ++e) r.x[e] += dt * vj[e];
-      ++out[rows[j]].nfe;
-      Capture(r, k + 1, r.x, out[rows[j]]);
+    for (size_t r = 0; r < rows.size(); ++r) {
+      SampleRequest& req = requests[rows[r]];
+      const float* vr = &v[r * chunk];
+      for (int e = 0; e < chunk; ++e) req.x[e] += dt[r] * vr[e];
+      ++out[rows[r]].nfe;
+      const int k = req.start_step + j + 1;
+      Capture(req, k, req.x, out[rows[r]]);
+      if (k == num_steps) finish(rows[r]);
     }
   }
-  for (size_t i = 0; i < n; ++i) out[i].actions = std::move(requests[i].x);
   return out;
 }
 

@@ -9,9 +9,13 @@
 // cache stores. A hit starts from a cached chunk as x_{N - N_hit} and runs
 // the last N_hit steps; N_hit = 0 returns the cached chunk unchanged.
 //
-// SampleBatch runs many requests on one schedule: at step k it makes one
-// velocity call over the rows whose start step is <= k, so misses run
-// from step 0, hits join at N - N_hit, and all share the late steps.
+// SampleBatch runs many requests on one schedule of velocity calls, one
+// call per iteration: iteration j advances every row that still has steps
+// left, each at its own grid time (row i is at step start_i + j; tau is
+// per row). Misses (start 0) take N iterations; a hit (start N - N_hit)
+// takes N_hit, sharing the first iterations with the misses, and leaves
+// the batch as soon as it is done: on_done reports it at once, so a hit
+// is answered after N_hit velocity calls, not N.
 //
 // Thread-safety: functions are reentrant; a VelocityFn is called from the
 // calling thread only.
@@ -19,6 +23,7 @@
 #define ACTIONCACHE_ENGINE_FLOW_SAMPLER_H_
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -61,10 +66,16 @@ struct SampleResult {
   int nfe = 0;                               // velocity evaluations run
 };
 
-// INVALID_ARGUMENT for bad steps or sizes; velocity errors pass through.
+// Called once per request as soon as its last step is done (before later
+// iterations run), with the request's index.
+using RowDone = std::function<void(size_t index, const SampleResult& result)>;
+
+// INVALID_ARGUMENT for bad steps or sizes; velocity errors pass through
+// (rows already reported through on_done stay reported).
 absl::StatusOr<std::vector<SampleResult>> SampleBatch(
     VelocityFn& velocity, TimeConvention convention, int num_steps,
-    int chunk_size, std::vector<SampleRequest> requests);
+    int chunk_size, std::vector<SampleRequest> requests,
+    const RowDone& on_done = nullptr);
 
 // A^0 ~ N(0, I), n floats from `seed`: SplitMix64(seed), Box-Muller on
 // pairs of 53-bit uniforms u1 in (0, 1], u2 in [0, 1):

@@ -1,0 +1,79 @@
+// The batching queue behind PolicyEngine (internal): requests wait until
+// a batch is full or its oldest request has waited max_delay.
+//
+// Thread-safety: Push and Close from any thread; NextBatch from the one
+// worker thread.
+#ifndef ACTIONCACHE_ENGINE_SRC_BATCH_QUEUE_H_
+#define ACTIONCACHE_ENGINE_SRC_BATCH_QUEUE_H_
+
+#include <deque>
+#include <vector>
+
+#include "absl/synchronization/mutex.h"
+#include "absl/time/clock.h"
+
+namespace actioncache::engine {
+
+template <typename T>
+class BatchQueue {
+ public:
+  BatchQueue(size_t max_batch, absl::Duration max_delay, size_t max_queue)
+      : max_batch_(max_batch), max_delay_(max_delay), max_queue_(max_queue) {}
+
+  // False (and `item` untouched) when full or closed.
+  bool Push(T& item) {
+    absl::MutexLock lock(&mu_);
+    if (closed_ || queue_.size() >= max_queue_) return false;
+    queue_.push_back(Entry{std::move(item), absl::Now()});
+    return true;
+  }
+
+  // Blocks for the next batch; empty once closed and drained.
+  std::vector<T> NextBatch() {
+    absl::MutexLock lock(&mu_);
+    mu_.Await(absl::Condition(this, &BatchQueue::HasWork));
+    if (!queue_.empty() && queue_.size() < max_batch_ && !closed_) {
+      mu_.AwaitWithDeadline(absl::Condition(this, &BatchQueue::Full),
+                            queue_.front().enqueued + max_delay_);
+    }
+    std::vector<T> batch;
+    while (!queue_.empty() && batch.size() < max_batch_) {
+      batch.push_back(std::move(queue_.front().item));
+      queue_.pop_front();
+    }
+    return batch;
+  }
+
+  // Stops accepting; returns what was still queued.
+  std::vector<T> Close() {
+    absl::MutexLock lock(&mu_);
+    closed_ = true;
+    std::vector<T> left;
+    for (Entry& e : queue_) left.push_back(std::move(e.item));
+    queue_.clear();
+    return left;
+  }
+
+ private:
+  struct Entry {
+    T item;
+    absl::Time enqueued;
+  };
+  bool HasWork() const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) {
+    return closed_ || !queue_.empty();
+  }
+  bool Full() const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) {
+    return closed_ || queue_.size() >= max_batch_;
+  }
+
+  const size_t max_batch_;
+  const absl::Duration max_delay_;
+  const size_t max_queue_;
+  absl::Mutex mu_;
+  std::deque<Entry> queue_ ABSL_GUARDED_BY(mu_);
+  bool closed_ ABSL_GUARDED_BY(mu_) = false;
+};
+
+}  // namespace actioncache::engine
+
+#endif  // ACTIONCACHE_ENGINE_SRC_BATCH_QUEUE_H_

@@ -1,0 +1,300 @@
+// PolicyEngine over a fake, analytic model and the embedded cache:
+// commit-on-success hits, warm starts, N_hit = 0, bypass, read-only,
+// fallback when the cache fails, batching and input validation.
+#include "actioncache/engine/policy_engine.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstring>
+#include <thread>
+
+#include "actioncache/cache/cache.h"
+
+namespace actioncache::engine {
+namespace {
+
+constexpr char kNs[] = "engine-test";
+
+// state [4] -> key_source = state repeated 16 times (D = 64);
+// velocity = -x + mean(state) + tau. H = 2, A = 2, N = 10.
+class FakeModel final : public ModelBackend {
+ public:
+  FakeModel() {
+    info_.model_name = "fake";
+    info_.action_horizon = 2;
+    info_.action_dim = 2;
+    info_.num_steps = 10;
+    info_.observation_spec = {{"state", DType::kFloat32, {4}}};
+    info_.key_source_dim = 64;
+    info_.device = "cpu";
+  }
+  const ModelInfo& info() const override { return info_; }
+
+  struct Encoded : EncodedBatch {
+    std::vector<std::vector<float>> states;
+    int batch_size() const override { return static_cast<int>(states.size()); }
+  };
+
+  absl::StatusOr<std::unique_ptr<EncodedBatch>> Encode(
+      absl::Span<const Observation* const> batch) override {
+    ++encode_calls;
+    max_batch = std::max<int>(max_batch, batch.size());
+    auto e = std::make_unique<Encoded>();
+    for (const Observation* o : batch) {
+      std::vector<float> s(4);
+      std::memcpy(s.data(), o->tensors.at("state").data.data(), 16);
+      e->states.push_back(s);
+    }
+    return e;
+  }
+  absl::StatusOr<std::vector<float>> ProjectKeys(
+      const EncodedBatch& e, const KeyProjection& p) override {
+    const auto& states = static_cast<const Encoded&>(e).states;
+    std::vector<float> keys(states.size() * p.params().key_dim);
+    for (size_t i = 0; i < states.size(); ++i) {
+      std::vector<float> h(64);
+      for (int j = 0; j < 64; ++j) h[j] = states[i][j % 4];
+      p.Project(h.data(), &keys[i * p.params().key_dim]);
+    }
+    return keys;
+  }
+  absl::Status Velocity(const EncodedBatch& e, absl::Span<const int> rows,
+                        absl::Span<const float> x, absl::Span<const float> tau,
+                        absl::Span<float> v) override {
+    const auto& states = static_cast<const Encoded&>(e).states;
+    for (size_t r = 0; r < rows.size(); ++r) {
+      const auto& s = states[rows[r]];
+      const float mean = (s[0] + s[1] + s[2] + s[3]) / 4;
+      for (int j = 0; j < 4; ++j) v[r * 4 + j] = -x[r * 4 + j] + mean + tau[r];
+    }
+    return absl::OkStatus();
+  }
+
+  std::atomic<int> encode_calls{0};
+  std::atomic<int> max_batch{0};
+
+ private:
+  ModelInfo info_;
+};
+
+// A cache whose every call fails as an unreachable service would.
+class DownCache final : public cache::Cache {
+ public:
+  template <typename T>
+  absl::StatusOr<T> Down() {
+    return absl::UnavailableError("cache service unreachable");
+  }
+  absl::StatusOr<cache::NamespaceInfo> CreateNamespace(
+      absl::string_view, const cache::NamespaceConfig&) override {
+    return Down<cache::NamespaceInfo>();
+  }
+  absl::StatusOr<cache::NamespaceInfo> GetNamespace(absl::string_view) override {
+    return Down<cache::NamespaceInfo>();
+  }
+  absl::StatusOr<std::vector<cache::NamespaceInfo>> ListNamespaces() override {
+    return Down<std::vector<cache::NamespaceInfo>>();
+  }
+  absl::StatusOr<cache::NamespaceInfo> UpdateNamespace(
+      absl::string_view, const cache::NamespaceUpdate&) override {
+    return Down<cache::NamespaceInfo>();
+  }
+  absl::StatusOr<int64_t> DropNamespace(absl::string_view) override {
+    return Down<int64_t>();
+  }
+  absl::StatusOr<cache::LookupResult> Lookup(absl::string_view,
+                                             absl::string_view,
+                                             absl::Span<const float>,
+                                             const cache::LookupOptions&) override {
+    return Down<cache::LookupResult>();
+  }
+  absl::StatusOr<std::vector<cache::LookupResult>> LookupBatch(
+      absl::string_view, absl::string_view, absl::Span<const float>,
+      const cache::LookupOptions&) override {
+    return Down<std::vector<cache::LookupResult>>();
+  }
+  absl::StatusOr<int64_t> Stage(absl::string_view, absl::string_view,
+                                absl::string_view,
+                                std::vector<cache::StagedEntry>) override {
+    return Down<int64_t>();
+  }
+  absl::StatusOr<cache::CommitResult> Commit(absl::string_view,
+                                             absl::string_view,
+                                             absl::string_view) override {
+    return Down<cache::CommitResult>();
+  }
+  absl::StatusOr<cache::AbortResult> Abort(absl::string_view, absl::string_view,
+                                           absl::string_view) override {
+    return Down<cache::AbortResult>();
+  }
+  absl::StatusOr<cache::EpisodeInfo> GetEpisode(absl::string_view,
+                                                absl::string_view) override {
+    return Down<cache::EpisodeInfo>();
+  }
+  absl::StatusOr<cache::NamespaceStats> GetStats(absl::string_view) override {
+    return Down<cache::NamespaceStats>();
+  }
+};
+
+PredictInput Input(std::string episode, std::vector<float> state,
+                   uint64_t seed = 7) {
+  PredictInput in;
+  in.episode_id = std::move(episode);
+  HostTensor t{DType::kFloat32, {4}, {}};
+  t.data.assign(reinterpret_cast<const char*>(state.data()), 16);
+  in.observation.tensors["state"] = std::move(t);
+  in.options.noise_seed = seed;
+  return in;
+}
+
+class PolicyEngineTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    cache::CacheOptions co;
+    co.db_path = ":memory:";
+    co.sync_full = false;
+    cache_ = std::move(*cache::OpenLocalCache(co));
+  }
+  std::unique_ptr<PolicyEngine> Engine(EngineOptions o = {},
+                                       cache::Cache* cache = nullptr) {
+    o.cache_namespace = kNs;
+    o.key_dim = 32;
+    o.density = 0.25;
+    auto e = PolicyEngine::Create(o, &model_, cache ? cache : cache_.get());
+    EXPECT_TRUE(e.ok()) << e.status();
+    return e.ok() ? std::move(*e) : nullptr;
+  }
+
+  FakeModel model_;
+  std::unique_ptr<cache::LocalCache> cache_;
+};
+
+TEST_F(PolicyEngineTest, MissStagesAndHitsAfterCommitWithTheSameChunk) {
+  auto engine = Engine();
+  auto miss = engine->PredictSync(Input("ep-1", {1, 2, 3, 4}));
+  ASSERT_TRUE(miss.ok()) << miss.status();
+  EXPECT_FALSE(miss->cache.hit);
+  EXPECT_EQ(miss->cache.nfe, 10);
+  EXPECT_TRUE(miss->cache.staged);
+  engine->FlushStaging();
+  // Pending entries stay invisible until the episode succeeds.
+  auto still_miss = engine->PredictSync(Input("ep-2", {1, 2, 3, 4}));
+  EXPECT_FALSE(still_miss->cache.hit);
+  ASSERT_TRUE(cache_->Commit(kNs, "ep-1", "").ok());
+  auto hit = engine->PredictSync(Input("ep-3", {1, 2, 3, 4}));
+  ASSERT_TRUE(hit.ok());
+  EXPECT_TRUE(hit->cache.hit);
+  EXPECT_NEAR(hit->cache.similarity, 1.0f, 1e-5);
+  EXPECT_EQ(hit->cache.nfe, 1);
+  EXPECT_FALSE(hit->cache.staged);
+  // Same noise seed: the warm start from the captured step-9 chunk repeats
+  // the miss's last step exactly.
+  EXPECT_EQ(hit->actions, miss->actions);
+}
+
+TEST_F(PolicyEngineTest, NHitZeroReturnsTheCachedFinalChunk) {
+  EngineOptions o;
+  o.n_hit_levels = {0, 1};
+  o.default_n_hit = 1;
+  auto engine = Engine(o);
+  auto miss = engine->PredictSync(Input("ep-1", {0.5, 0, 0, 0}));
+  ASSERT_TRUE(miss.ok());
+  engine->FlushStaging();
+  ASSERT_TRUE(cache_->Commit(kNs, "ep-1", "").ok());
+  PredictInput in = Input("ep-2", {0.5, 0, 0, 0}, /*seed=*/99);
+  in.options.n_hit = 0;
+  auto hit = engine->PredictSync(std::move(in));
+  ASSERT_TRUE(hit.ok());
+  EXPECT_TRUE(hit->cache.hit);
+  EXPECT_EQ(hit->cache.nfe, 0);
+  EXPECT_EQ(hit->actions, miss->actions);
+}
+
+TEST_F(PolicyEngineTest, BypassAndReadOnlyNeverStage) {
+  auto engine = Engine();
+  PredictInput bypass = Input("ep-1", {1, 1, 1, 1});
+  bypass.options.bypass_cache = true;
+  auto a = engine->PredictSync(std::move(bypass));
+  ASSERT_TRUE(a.ok());
+  EXPECT_EQ(a->cache.similarity, -1.0f);
+  EXPECT_FALSE(a->cache.staged);
+  PredictInput ro = Input("ep-2", {1, 1, 1, 1});
+  ro.options.read_only_cache = true;
+  auto b = engine->PredictSync(std::move(ro));
+  ASSERT_TRUE(b.ok());
+  EXPECT_FALSE(b->cache.staged);
+  engine->FlushStaging();
+  EXPECT_EQ(cache_->GetStats(kNs)->pending_entries, 0);
+}
+
+TEST_F(PolicyEngineTest, FallsBackToFullNfeWhenTheCacheIsDown) {
+  DownCache down;
+  auto engine = Engine({}, &down);
+  auto r = engine->PredictSync(Input("ep-1", {1, 2, 3, 4}));
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_TRUE(r->cache.fallback);
+  EXPECT_FALSE(r->cache.hit);
+  EXPECT_EQ(r->cache.nfe, 10);
+  EXPECT_FALSE(r->cache.staged);
+  EXPECT_EQ(engine->stats().fallbacks, 1);
+}
+
+TEST_F(PolicyEngineTest, ConcurrentCallsShareBatches) {
+  EngineOptions o;
+  o.max_batch = 8;
+  o.max_queue_delay = absl::Milliseconds(200);
+  auto engine = Engine(o);
+  std::vector<std::thread> robots;
+  std::atomic<int> max_seen{0};
+  for (int i = 0; i < 8; ++i) {
+    robots.emplace_back([&, i] {
+      auto r = engine->PredictSync(Input("ep-" + std::to_string(i),
+                                         {float(i), 1, 2, 3}));
+      ASSERT_TRUE(r.ok());
+      int b = r->timing.batch_size;
+      int prev = max_seen.load();
+      while (b > prev && !max_seen.compare_exchange_weak(prev, b)) {
+      }
+    });
+  }
+  for (auto& t : robots) t.join();
+  EXPECT_EQ(max_seen.load(), 8);
+  EXPECT_EQ(model_.max_batch.load(), 8);
+}
+
+TEST_F(PolicyEngineTest, BadInputNeverReachesTheModel) {
+  auto engine = Engine();
+  PredictInput wrong = Input("ep", {1, 2, 3, 4});
+  wrong.observation.tensors["state"].shape = {2, 2};
+  EXPECT_EQ(engine->PredictSync(std::move(wrong)).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  PredictInput nan = Input("ep", {1, std::nanf(""), 3, 4});
+  EXPECT_EQ(engine->PredictSync(std::move(nan)).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  PredictInput level = Input("ep", {1, 2, 3, 4});
+  level.options.n_hit = 3;  // not a cached level
+  EXPECT_EQ(engine->PredictSync(std::move(level)).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  PredictInput t_hit = Input("ep", {1, 2, 3, 4});
+  t_hit.options.t_hit = 0.0f;
+  EXPECT_EQ(engine->PredictSync(std::move(t_hit)).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(model_.encode_calls.load(), 0);
+}
+
+TEST_F(PolicyEngineTest, OtherKeySpaceInTheNamespaceIsRefused) {
+  cache::NamespaceConfig other;
+  other.key_space_fingerprint = "someone-else";
+  other.key_dim = 32;
+  other.value_shape = {2, 2};
+  ASSERT_TRUE(cache_->CreateNamespace(kNs, other).ok());
+  auto engine = Engine();
+  auto r = engine->PredictSync(Input("ep", {1, 2, 3, 4}));
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kFailedPrecondition);
+  PredictInput bypass = Input("ep", {1, 2, 3, 4});
+  bypass.options.bypass_cache = true;
+  EXPECT_TRUE(engine->PredictSync(std::move(bypass)).ok());
+}
+
+}  // namespace
+}  // namespace actioncache::engine
