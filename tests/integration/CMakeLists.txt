@@ -1,5 +1,5 @@
 # Integration tests: the real binaries on 127.0.0.1, driven over gRPC.
-add_library(ac_cache_service_process cache_service_process.cc)
+add_library(ac_cache_service_process cache_service_process.cc server_process.cc)
 target_link_libraries(ac_cache_service_process PUBLIC ac_client ac_test_support)
 target_compile_definitions(ac_cache_service_process PRIVATE
   AC_CACHE_SERVICE_BIN="$<TARGET_FILE:cache_service>")
@@ -40,3 +40,13 @@ add_dependencies(server_surface_test cache_service)
 
 ac_add_test(cache_service_impl_test SOURCES cache_service_impl_test.cc
   LIBS ac_cache_grpc ac_client ac_rpc LABELS integration)
+
+if(ACTIONCACHE_WITH_TORCH)
+  ac_add_test(policy_server_integration_test
+    SOURCES policy_server_integration_test.cc
+    LIBS ac_cache_service_process ac_client LABELS integration)
+  add_dependencies(policy_server_integration_test policy_server test_models)
+  target_compile_definitions(policy_server_integration_test PRIVATE
+    AC_POLICY_SERVER_BIN="$<TARGET_FILE:policy_server>"
+    AC_PYTHON_POLICY="${AC_TEST_MODELS}/python_policy.pt")
+endif()

@@ -1,0 +1,104 @@
+#include "actioncache/client/policy_client.h"
+
+#include <thread>
+
+#include "absl/strings/str_cat.h"
+#include "actioncache/common/splitmix64.h"
+#include "actioncache/rpc/status.h"
+
+namespace actioncache::client {
+namespace {
+
+// Runs `call` until it succeeds, fails with anything but UNAVAILABLE, the
+// attempts are used up, or the deadline would pass during the backoff.
+template <typename Fn>
+absl::Status WithRetries(int attempts, absl::Duration timeout, Fn call) {
+  const absl::Time deadline = absl::Now() + timeout;
+  absl::Duration backoff = absl::Milliseconds(50);
+  grpc::Status s;
+  for (int i = 0; i < std::max(1, attempts); ++i) {
+    grpc::ClientContext ctx;
+    ctx.set_deadline(absl::ToChronoTime(deadline));
+    s = call(&ctx);
+    if (s.error_code() != grpc::StatusCode::UNAVAILABLE ||
+        absl::Now() + backoff >= deadline) {
+      break;
+    }
+    std::this_thread::sleep_for(absl::ToChronoMilliseconds(backoff));
+    backoff *= 2;
+  }
+  return rpc::FromGrpcStatus(s);
+}
+
+}  // namespace
+
+PolicyClient::PolicyClient(const PolicyClientOptions& options)
+    : options_(options),
+      stub_(v1::PolicyService::NewStub(MakeChannel(options.channel))) {}
+
+absl::StatusOr<v1::StartEpisodeResponse> PolicyClient::StartEpisode(
+    const std::string& episode_id, const std::string& robot_id,
+    const std::string& task) {
+  v1::StartEpisodeRequest req;
+  req.set_episode_id(episode_id);
+  req.set_robot_id(robot_id);
+  req.set_task(task);
+  v1::StartEpisodeResponse resp;
+  absl::Status s = WithRetries(
+      options_.max_attempts, options_.timeout, [&](grpc::ClientContext* c) {
+        return stub_->StartEpisode(c, req, &resp);
+      });
+  if (!s.ok()) return s;
+  return resp;
+}
+
+absl::StatusOr<v1::PredictResponse> PolicyClient::Predict(
+    const std::string& episode_id, int64_t step,
+    const v1::Observation& observation, const v1::PredictOptions& options) {
+  v1::PredictRequest req;
+  req.set_episode_id(episode_id);
+  req.set_step(step);
+  *req.mutable_observation() = observation;
+  *req.mutable_options() = options;
+  v1::PredictResponse resp;
+  absl::Status s = WithRetries(1, options_.predict_timeout,
+                               [&](grpc::ClientContext* c) {
+                                 return stub_->Predict(c, req, &resp);
+                               });
+  if (!s.ok()) return s;
+  return resp;
+}
+
+absl::StatusOr<v1::EndEpisodeResponse> PolicyClient::EndEpisode(
+    const std::string& episode_id, const std::string& robot_id,
+    v1::EpisodeOutcome outcome, std::string request_id) {
+  if (request_id.empty()) {
+    request_id = absl::StrCat(episode_id, "-end-",
+                              SplitMix64::Mix(absl::ToUnixNanos(absl::Now())));
+    request_id.resize(std::min<size_t>(request_id.size(), 128));
+  }
+  v1::EndEpisodeRequest req;
+  req.set_episode_id(episode_id);
+  req.set_robot_id(robot_id);
+  req.set_outcome(outcome);
+  req.set_request_id(request_id);
+  v1::EndEpisodeResponse resp;
+  absl::Status s = WithRetries(
+      options_.max_attempts, options_.timeout, [&](grpc::ClientContext* c) {
+        return stub_->EndEpisode(c, req, &resp);
+      });
+  if (!s.ok()) return s;
+  return resp;
+}
+
+absl::StatusOr<v1::PolicyInfo> PolicyClient::GetPolicyInfo() {
+  v1::PolicyInfo resp;
+  absl::Status s = WithRetries(
+      options_.max_attempts, options_.timeout, [&](grpc::ClientContext* c) {
+        return stub_->GetPolicyInfo(c, v1::GetPolicyInfoRequest(), &resp);
+      });
+  if (!s.ok()) return s;
+  return resp;
+}
+
+}  // namespace actioncache::client

@@ -1,0 +1,198 @@
+// policy_server: serves actioncache.v1.PolicyService for one TorchScript
+// policy, with the ActionCache in a cache_service (default), embedded, or
+// off. Flags are read here only.
+#include <spdlog/spdlog.h>
+
+#include <thread>
+
+#include "absl/flags/flag.h"
+#include "absl/flags/parse.h"
+#include "absl/flags/usage.h"
+#include "absl/flags/usage_config.h"
+#include "absl/strings/match.h"
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_split.h"
+#include "absl/synchronization/notification.h"
+#include "actioncache/cache/cache.h"
+#include "actioncache/client/remote_cache.h"
+#include "actioncache/engine/policy_engine.h"
+#include "actioncache/engine/torchscript_backend.h"
+#include "actioncache/policy_grpc/policy_service_impl.h"
+#include "actioncache/rpc/server_runner.h"
+
+ABSL_FLAG(std::string, listen, "127.0.0.1:50051",
+          "host:port to serve on; port 0 picks a free port (see --port_file)");
+ABSL_FLAG(std::string, port_file, "", "write the bound port here once listening");
+ABSL_FLAG(std::string, model, "", "TorchScript policy file (required)");
+ABSL_FLAG(std::string, device, "cpu", "cpu or cuda:N");
+ABSL_FLAG(int32_t, threads, 1, "LibTorch intra-op threads");
+ABSL_FLAG(std::string, cache, "127.0.0.1:50052",
+          "cache_service host:port, 'embedded' (in-process, see --cache_db) "
+          "or 'none'");
+ABSL_FLAG(std::string, cache_db, "policy_cache.db",
+          "SQLite file of the embedded cache");
+ABSL_FLAG(std::string, cache_namespace, "default", "cache namespace to use");
+ABSL_FLAG(int64_t, lookup_timeout_ms, 20,
+          "deadline of a cache lookup; past it Predict runs at full NFE");
+ABSL_FLAG(int32_t, key_dim, 500, "key dimension d");
+ABSL_FLAG(double, density, 0.01, "projection density p");
+ABSL_FLAG(uint64_t, projection_seed, 0, "projection seed");
+ABSL_FLAG(double, t_hit, 0.85, "default hit threshold T_hit");
+ABSL_FLAG(int32_t, n_hit, 1, "default steps after a hit, N_hit");
+ABSL_FLAG(std::string, n_hit_levels, "1",
+          "comma-separated N_hit values the cache stores chunks for");
+ABSL_FLAG(int64_t, capacity, 3000, "cache capacity C (new namespaces)");
+ABSL_FLAG(std::string, policy, "lru", "replacement policy of new namespaces");
+ABSL_FLAG(int32_t, max_batch, 32, "largest Predict batch");
+ABSL_FLAG(int64_t, max_queue_delay_us, 2000,
+          "how long the first request of a batch waits for others");
+ABSL_FLAG(int32_t, max_queue, 1024, "queued Predicts before RESOURCE_EXHAUSTED");
+ABSL_FLAG(bool, adopt_episodes, false,
+          "serve episodes started on another replica (non-sticky balancing)");
+ABSL_FLAG(int32_t, max_message_bytes, 16 << 20, "largest request or response");
+ABSL_FLAG(int64_t, drain_grace_ms, 5000,
+          "on SIGTERM, how long in-flight calls may take before cancellation");
+ABSL_FLAG(std::string, log_level, "info", "trace, debug, info, warn, error, off");
+
+namespace {
+
+namespace cache = actioncache::cache;
+namespace engine = actioncache::engine;
+
+absl::StatusOr<engine::EngineOptions> EngineOptionsFromFlags() {
+  engine::EngineOptions o;
+  o.max_batch = absl::GetFlag(FLAGS_max_batch);
+  o.max_queue_delay = absl::Microseconds(absl::GetFlag(FLAGS_max_queue_delay_us));
+  o.max_queue = absl::GetFlag(FLAGS_max_queue);
+  o.cache_namespace = absl::GetFlag(FLAGS_cache_namespace);
+  o.key_dim = absl::GetFlag(FLAGS_key_dim);
+  o.density = absl::GetFlag(FLAGS_density);
+  o.projection_seed = absl::GetFlag(FLAGS_projection_seed);
+  o.default_t_hit = static_cast<float>(absl::GetFlag(FLAGS_t_hit));
+  o.default_n_hit = absl::GetFlag(FLAGS_n_hit);
+  o.n_hit_levels.clear();
+  for (absl::string_view part :
+       absl::StrSplit(absl::GetFlag(FLAGS_n_hit_levels), ',')) {
+    int level;
+    if (!absl::SimpleAtoi(part, &level)) {
+      return absl::InvalidArgumentError("bad --n_hit_levels");
+    }
+    o.n_hit_levels.push_back(level);
+  }
+  o.capacity = absl::GetFlag(FLAGS_capacity);
+  auto policy = cache::ParsePolicyName(absl::GetFlag(FLAGS_policy));
+  if (!policy.ok()) return policy.status();
+  o.policy = *policy;
+  return o;
+}
+
+// The cache the engine uses: remote (default), embedded, or none.
+struct CacheHandle {
+  std::unique_ptr<cache::Cache> remote;
+  std::unique_ptr<cache::LocalCache> local;
+  cache::Cache* get() const { return local ? local.get() : remote.get(); }
+};
+
+absl::StatusOr<CacheHandle> OpenCache() {
+  CacheHandle h;
+  const std::string where = absl::GetFlag(FLAGS_cache);
+  if (where == "none") return h;
+  if (where == "embedded") {
+    cache::CacheOptions o;
+    o.db_path = absl::GetFlag(FLAGS_cache_db);
+    auto local = cache::OpenLocalCache(o);
+    if (!local.ok()) return local.status();
+    h.local = std::move(*local);
+    return h;
+  }
+  actioncache::client::RemoteCacheOptions o;
+  o.channel.target = where;
+  o.lookup_timeout = absl::Milliseconds(absl::GetFlag(FLAGS_lookup_timeout_ms));
+  o.max_attempts = 1;  // Predict falls back instead of waiting on retries
+  h.remote = actioncache::client::NewRemoteCache(o);
+  return h;
+}
+
+void Maintain(actioncache::policy_grpc::PolicyServiceImpl* service,
+              cache::LocalCache* local, absl::Notification* stop) {
+  int tick = 0;
+  while (!stop->WaitForNotificationWithTimeout(absl::Seconds(1))) {
+    service->episodes().ExpireIdle();
+    if (!local) continue;
+    local->ExpirePending().IgnoreError();
+    if (++tick % 30 == 0) local->Checkpoint().IgnoreError();
+  }
+}
+
+int Serve() {
+  actioncache::rpc::BlockShutdownSignals();
+  auto model = engine::LoadTorchScriptModel(
+      {absl::GetFlag(FLAGS_model), absl::GetFlag(FLAGS_device),
+       absl::GetFlag(FLAGS_threads)});
+  if (!model.ok()) {
+    spdlog::critical("{}", model.status().ToString());
+    return 1;
+  }
+  const engine::ModelInfo& info = (*model)->info();
+  spdlog::info("model '{}' on {}: H={} A={} N={} D={}", info.model_name,
+               info.device, info.action_horizon, info.action_dim,
+               info.num_steps, info.key_source_dim);
+  auto options = EngineOptionsFromFlags();
+  auto cache = options.ok() ? OpenCache() : options.status();
+  if (!cache.ok()) {
+    spdlog::critical("{}", cache.status().ToString());
+    return 1;
+  }
+  auto eng = engine::PolicyEngine::Create(*options, model->get(), cache->get());
+  if (!eng.ok()) {
+    spdlog::critical("{}", eng.status().ToString());
+    return 1;
+  }
+  actioncache::policy_grpc::PolicyServiceOptions service_options;
+  service_options.adopt_unknown_episodes = absl::GetFlag(FLAGS_adopt_episodes);
+  actioncache::policy_grpc::PolicyServiceImpl service(
+      service_options, eng->get(), cache->get(), info);
+  actioncache::rpc::ServerOptions server_options;
+  server_options.listen = absl::GetFlag(FLAGS_listen);
+  server_options.port_file = absl::GetFlag(FLAGS_port_file);
+  server_options.max_message_bytes = absl::GetFlag(FLAGS_max_message_bytes);
+  server_options.drain_grace =
+      absl::Milliseconds(absl::GetFlag(FLAGS_drain_grace_ms));
+  server_options.health_service = "actioncache.v1.PolicyService";
+  auto runner = actioncache::rpc::ServerRunner::Start(server_options, {&service});
+  if (!runner.ok()) {
+    spdlog::critical("{}", runner.status().ToString());
+    return 1;
+  }
+  (*runner)->SetServing(true);
+  spdlog::info("serving on port {}, key space {}", (*runner)->port(),
+               (*eng)->fingerprint());
+  absl::Notification stop;
+  std::thread maintenance(Maintain, &service, cache->local.get(), &stop);
+  const int sig = actioncache::rpc::WaitForShutdownSignal();
+  spdlog::info("signal {}: draining", sig);
+  (*runner)->Drain();
+  service.StartDraining();
+  stop.Notify();
+  maintenance.join();
+  (*eng)->FlushStaging();
+  if (cache->local) cache->local->Checkpoint().IgnoreError();
+  spdlog::info("stopped cleanly");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  absl::SetProgramUsageMessage(
+      "Serves actioncache.v1.PolicyService for a TorchScript flow policy.\n"
+      "Usage: policy_server --model=policy.pt [--cache=host:port|embedded|none]");
+  absl::FlagsUsageConfig usage;
+  usage.contains_help_flags = [](absl::string_view path) {
+    return absl::EndsWith(path, "main.cc");
+  };
+  absl::SetFlagsUsageConfig(usage);
+  absl::ParseCommandLine(argc, argv);
+  spdlog::set_level(spdlog::level::from_str(absl::GetFlag(FLAGS_log_level)));
+  return Serve();
+}
