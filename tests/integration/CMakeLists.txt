@@ -44,7 +44,7 @@ ac_add_test(cache_service_impl_test SOURCES cache_service_impl_test.cc
 if(ACTIONCACHE_WITH_TORCH)
   ac_add_test(policy_server_integration_test
     SOURCES policy_server_integration_test.cc
-    LIBS ac_cache_service_process ac_client LABELS integration)
+    LIBS ac_cache_service_process ac_client ac_policy_grpc LABELS integration)
   add_dependencies(policy_server_integration_test policy_server test_models)
   target_compile_definitions(policy_server_integration_test PRIVATE
     AC_POLICY_SERVER_BIN="$<TARGET_FILE:policy_server>"

@@ -10,6 +10,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "actioncache/client/policy_client.h"
+#include "actioncache/policy_grpc/jpeg.h"
 #include "cache_service_process.h"
 
 namespace actioncache::testing {
@@ -166,6 +167,22 @@ TEST_F(PolicyServerTest, PredictSurvivesTheCacheGoingDownAndComingBack) {
     if (!hit) std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   EXPECT_TRUE(hit);
+}
+
+TEST_F(PolicyServerTest, CameraFramesMayArriveAsJpeg) {
+  client::PolicyClient c = Client(*policy_);
+  ASSERT_TRUE(c.StartEpisode("ep-jpeg", "arm-1", "").ok());
+  v1::Observation o = Obs(2);
+  engine::HostTensor frame{engine::DType::kUInt8, {8, 8, 3},
+                           std::string(192, static_cast<char>(20))};
+  o.mutable_tensors()->erase("camera");
+  (*o.mutable_jpeg_images())["camera"] = *policy_grpc::EncodeJpeg(frame);
+  auto r = c.Predict("ep-jpeg", 0, o);
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ(r->cache().nfe(), 10);
+  (*o.mutable_jpeg_images())["camera"] = "not a jpeg";
+  EXPECT_EQ(c.Predict("ep-jpeg", 1, o).status().code(),
+            absl::StatusCode::kInvalidArgument);
 }
 
 TEST_F(PolicyServerTest, BadRequestsGetPreciseCodes) {

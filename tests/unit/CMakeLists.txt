@@ -14,3 +14,7 @@ if(ACTIONCACHE_WITH_TORCH)
     AC_CPP_POLICY="${AC_TEST_MODELS}/cpp_policy.pt")
 endif()
 ac_add_test(policy_engine_test SOURCES policy_engine_test.cc LIBS ac_engine)
+if(ACTIONCACHE_BUILD_SERVICES)
+  ac_add_test(observation_codec_test SOURCES observation_codec_test.cc
+    LIBS ac_policy_grpc)
+endif()

@@ -2,6 +2,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "actioncache/common/status_macros.h"
+#include "actioncache/policy_grpc/jpeg.h"
 #include "actioncache/rpc/tensor_codec.h"
 
 namespace actioncache::policy_grpc {
@@ -38,11 +39,6 @@ absl::StatusOr<engine::Observation> DecodeObservation(
     const v1::Observation& proto) {
   engine::Observation obs;
   obs.instruction = proto.instruction();
-  if (!proto.jpeg_images().empty()) {
-    return absl::InvalidArgumentError(
-        "jpeg_images are not accepted by this server; send raw uint8 "
-        "[H, W, 3] tensors");
-  }
   for (const auto& [name, t] : proto.tensors()) {
     const std::string field = absl::StrCat("observation '", name, "'");
     RETURN_IF_ERROR(rpc::CheckTensor(field, t).status());
@@ -51,6 +47,14 @@ absl::StatusOr<engine::Observation> DecodeObservation(
     host.shape.assign(t.shape().begin(), t.shape().end());
     host.data = t.data();
     obs.tensors.emplace(name, std::move(host));
+  }
+  for (const auto& [name, jpeg] : proto.jpeg_images()) {
+    if (obs.tensors.count(name)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "observation '", name, "' is sent both raw and as JPEG"));
+    }
+    ASSIGN_OR_RETURN(engine::HostTensor image, DecodeJpeg(jpeg));
+    obs.tensors.emplace(name, std::move(image));
   }
   return obs;
 }
