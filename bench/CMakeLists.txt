@@ -8,3 +8,20 @@ endif()
 
 add_executable(projection_bench projection_bench.cc)
 target_link_libraries(projection_bench PRIVATE ac_engine absl::flags absl::flags_parse)
+
+if(ACTIONCACHE_WITH_TORCH AND ACTIONCACHE_BUILD_SERVICES)
+  add_executable(make_bench_policy models/make_bench_policy.cc)
+  target_link_libraries(make_bench_policy PRIVATE ${TORCH_LIBRARIES})
+  target_include_directories(make_bench_policy PRIVATE ${TORCH_INCLUDE_DIRS})
+  add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/bench_policy.pt
+    COMMAND make_bench_policy ${CMAKE_CURRENT_BINARY_DIR}/bench_policy.pt
+    DEPENDS make_bench_policy COMMENT "bench_policy.pt")
+  add_custom_target(bench_policy ALL DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/bench_policy.pt)
+
+  add_executable(predict_bench predict_bench.cc)
+  target_link_libraries(predict_bench PRIVATE ac_engine_torch ac_engine
+    ac_cache_grpc ac_client ac_rpc absl::flags absl::flags_parse)
+  target_compile_definitions(predict_bench PRIVATE
+    AC_BENCH_POLICY="${CMAKE_CURRENT_BINARY_DIR}/bench_policy.pt")
+  add_dependencies(predict_bench bench_policy)
+endif()

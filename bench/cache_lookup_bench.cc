@@ -29,6 +29,8 @@ ABSL_FLAG(int32_t, queries, 3000, "timed lookups per configuration");
 ABSL_FLAG(int32_t, key_dim, 500, "key dimension d");
 ABSL_FLAG(std::string, capacities, "3000,10000,30000", "capacities C to run");
 ABSL_FLAG(bool, grpc, true, "also measure over gRPC loopback");
+ABSL_FLAG(int32_t, gap_us, 0,
+          "idle time between lookups, as between a robot's control steps");
 
 namespace {
 
@@ -85,12 +87,14 @@ Percentiles TimeLookups(cache::Cache& cache, const std::string& ns,
                         int n, SplitMix64& rng, double* hit_rate) {
   std::vector<double> us;
   int hits = 0;
+  const int gap_us = absl::GetFlag(FLAGS_gap_us);
   for (int i = 0; i < n + n / 10; ++i) {
     std::vector<float> q = RandomKey(rng, d);
     if (i % 2 == 0) {
       const auto& k = keys[rng.Uniform(keys.size())];
       for (int j = 0; j < d; ++j) q[j] = k[j] + 0.01f * q[j];
     }
+    if (gap_us > 0) absl::SleepFor(absl::Microseconds(gap_us));
     const absl::Time start = absl::Now();
     auto r = cache.Lookup(ns, kFp, q, {});
     const double t = absl::ToDoubleMicroseconds(absl::Now() - start);
