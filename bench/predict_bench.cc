@@ -134,9 +134,14 @@ void Latency(engine::ModelBackend& model, int repeats) {
   // Create the namespace, fill it, then make variant 1 a committed entry.
   e->PredictSync(Input(999, "warm")).IgnoreError();
   Fill(*local, "bench", e->fingerprint(), absl::GetFlag(FLAGS_capacity) - 1);
-  e->PredictSync(Input(1, "target")).IgnoreError();
+  auto target = e->PredictSync(Input(1, "target"));
   e->FlushStaging();
-  local->Commit("bench", "target", "t").IgnoreError();
+  auto committed = local->Commit("bench", "target", "t");
+  if (!target.ok() || !committed.ok()) {
+    std::fprintf(stderr, "setting up the hit entry failed: %s / %s\n",
+                 target.status().ToString().c_str(),
+                 committed.status().ToString().c_str());
+  }
   std::printf("\nLatency, one robot, C = %lld entries, d = 500 (p50, us)\n\n",
               static_cast<long long>(local->GetStats("bench")->entries));
   std::printf("| path | NFE | encode | key projection | lookup | action head "
@@ -184,7 +189,8 @@ double Throughput(engine::ModelBackend& model, bool batching, int robots,
   for (int r = 0; r < robots; ++r) {
     threads.emplace_back([&, r] {
       for (uint64_t i = 0; !stop.load(); ++i) {
-        if (e->PredictSync(Input(r * 1000 + i, "robot")).ok()) ++done;
+        const std::string episode = absl::StrCat("robot-", r);
+        if (e->PredictSync(Input(r * 1000 + i, episode)).ok()) ++done;
       }
     });
   }

@@ -4,7 +4,8 @@ add_library(ac_client src/channel.cc src/remote_cache.cc src/policy_client.cc)
 target_include_directories(ac_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ac_client PUBLIC ac_cache ac_cache_grpc ac_proto ac_rpc ac_common)
 
-add_executable(actioncache_cli cli_main.cc src/cli_commands.cc src/cache_session.cc)
+add_executable(actioncache_cli cli_main.cc src/cli_commands.cc src/cache_session.cc
+  src/policy_commands.cc)
 target_include_directories(actioncache_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(actioncache_cli PRIVATE ac_client
   absl::flags absl::flags_parse absl::flags_usage absl::flags_usage_internal)

@@ -16,8 +16,12 @@
 #include "actioncache/client/remote_cache.h"
 #include "cache_session.h"
 #include "cli_commands.h"
+#include "policy_commands.h"
 
 ABSL_FLAG(std::string, target, "127.0.0.1:50052", "cache_service host:port");
+ABSL_FLAG(std::string, policy_target, "127.0.0.1:50051",
+          "policy_server host:port (policy verbs)");
+ABSL_FLAG(uint64_t, seed, 1, "predict: seed of the synthetic observation");
 ABSL_FLAG(int64_t, timeout_ms, 5000, "deadline of each call");
 ABSL_FLAG(int64_t, wait_ms, 10000, "health: how long to wait for SERVING");
 ABSL_FLAG(std::string, fingerprint, "", "ns-create: key-space fingerprint");
@@ -104,6 +108,15 @@ absl::Status Run(const std::string& verb, std::vector<std::string> args) {
   o.channel.target = absl::GetFlag(FLAGS_target);
   o.timeout = absl::Milliseconds(absl::GetFlag(FLAGS_timeout_ms));
   o.lookup_timeout = o.timeout;
+  if (client::IsPolicyCommand(verb)) {
+    client::PolicyClientOptions po;
+    po.channel.target = absl::GetFlag(FLAGS_policy_target);
+    po.timeout = o.timeout;
+    po.predict_timeout = o.timeout;
+    client::PolicyClient policy(po);
+    return client::RunPolicyCommand(verb, args, policy,
+                                    absl::GetFlag(FLAGS_seed), std::cout);
+  }
   if (verb == "health") {
     return client::WaitForServing(client::MakeChannel(o.channel),
                                   "actioncache.v1.CacheService",
@@ -125,9 +138,10 @@ absl::Status Run(const std::string& verb, std::vector<std::string> args) {
 
 int main(int argc, char** argv) {
   absl::SetProgramUsageMessage(absl::StrCat(
-      "Calls actioncache.v1.CacheService.\nUsage: actioncache_cli [flags] "
-      "COMMAND [ARGS]\nCommands:\n",
-      client::CacheCommandsUsage()));
+      "Calls actioncache.v1.CacheService and PolicyService.\nUsage: "
+      "actioncache_cli [flags] COMMAND [ARGS]\nCache commands (--target):\n",
+      client::CacheCommandsUsage(), "Policy commands (--policy_target):\n",
+      client::PolicyCommandsUsage()));
   absl::FlagsUsageConfig usage;
   usage.contains_help_flags = [](absl::string_view path) {
     return absl::EndsWith(path, "main.cc");

@@ -239,17 +239,14 @@ TEST_F(PolicyEngineTest, FallsBackToFullNfeWhenTheCacheIsDown) {
   EXPECT_EQ(engine->stats().fallbacks, 1);
 }
 
-TEST_F(PolicyEngineTest, ConcurrentCallsShareBatches) {
-  EngineOptions o;
-  o.max_batch = 8;
-  o.max_queue_delay = absl::Milliseconds(200);
-  auto engine = Engine(o);
-  std::vector<std::thread> robots;
+// Runs one Predict per robot, all at once; returns the largest batch seen.
+int OneRound(PolicyEngine& engine, int robots, float round) {
+  std::vector<std::thread> threads;
   std::atomic<int> max_seen{0};
-  for (int i = 0; i < 8; ++i) {
-    robots.emplace_back([&, i] {
-      auto r = engine->PredictSync(Input("ep-" + std::to_string(i),
-                                         {float(i), 1, 2, 3}));
+  for (int i = 0; i < robots; ++i) {
+    threads.emplace_back([&, i] {
+      auto r = engine.PredictSync(
+          Input("ep-" + std::to_string(i), {float(i), 1, 2, round}));
       ASSERT_TRUE(r.ok());
       int b = r->timing.batch_size;
       int prev = max_seen.load();
@@ -257,9 +254,32 @@ TEST_F(PolicyEngineTest, ConcurrentCallsShareBatches) {
       }
     });
   }
-  for (auto& t : robots) t.join();
-  EXPECT_EQ(max_seen.load(), 8);
+  for (auto& t : threads) t.join();
+  return max_seen.load();
+}
+
+TEST_F(PolicyEngineTest, ConcurrentCallsShareBatches) {
+  EngineOptions o;
+  o.max_batch = 8;
+  o.max_queue_delay = absl::Milliseconds(300);
+  auto engine = Engine(o);
+  OneRound(*engine, 8, 0);  // the robots become known as active
+  // Now each round's calls wait for each other and share one batch.
+  EXPECT_EQ(OneRound(*engine, 8, 1), 8);
   EXPECT_EQ(model_.max_batch.load(), 8);
+}
+
+TEST_F(PolicyEngineTest, ALoneRobotIsNotHeldForABatch) {
+  EngineOptions o;
+  o.max_batch = 8;
+  o.max_queue_delay = absl::Seconds(5);
+  auto engine = Engine(o);
+  for (int step = 0; step < 3; ++step) {
+    auto r = engine->PredictSync(Input("solo", {1, 2, 3, float(step)}));
+    ASSERT_TRUE(r.ok());
+    EXPECT_LT(r->timing.queue_us, 1'000'000);  // not the 5 s batch delay
+    EXPECT_EQ(r->timing.batch_size, 1);
+  }
 }
 
 TEST_F(PolicyEngineTest, BadInputNeverReachesTheModel) {

@@ -1,11 +1,17 @@
 // The batching queue behind PolicyEngine (internal): requests wait until
-// a batch is full or its oldest request has waited max_delay.
+// a batch is full or its oldest request has waited max_delay. "Full" is
+// the smaller of max_batch and the number of robots currently active
+// (SetExpected): robots run closed loops with one Predict outstanding, so
+// once every active robot has asked, waiting longer only adds latency.
+// A single robot is therefore never delayed.
 //
 // Thread-safety: Push and Close from any thread; NextBatch from the one
 // worker thread.
 #ifndef ACTIONCACHE_ENGINE_SRC_BATCH_QUEUE_H_
 #define ACTIONCACHE_ENGINE_SRC_BATCH_QUEUE_H_
 
+#include <algorithm>
+#include <cstdint>
 #include <deque>
 #include <vector>
 
@@ -28,11 +34,17 @@ class BatchQueue {
     return true;
   }
 
+  // How many requests a batch can expect at most (>= 1).
+  void SetExpected(size_t expected) {
+    absl::MutexLock lock(&mu_);
+    expected_ = std::max<size_t>(1, expected);
+  }
+
   // Blocks for the next batch; empty once closed and drained.
   std::vector<T> NextBatch() {
     absl::MutexLock lock(&mu_);
     mu_.Await(absl::Condition(this, &BatchQueue::HasWork));
-    if (!queue_.empty() && queue_.size() < max_batch_ && !closed_) {
+    if (!queue_.empty() && !Full()) {
       mu_.AwaitWithDeadline(absl::Condition(this, &BatchQueue::Full),
                             queue_.front().enqueued + max_delay_);
     }
@@ -63,7 +75,7 @@ class BatchQueue {
     return closed_ || !queue_.empty();
   }
   bool Full() const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) {
-    return closed_ || queue_.size() >= max_batch_;
+    return closed_ || queue_.size() >= std::min(max_batch_, expected_);
   }
 
   const size_t max_batch_;
@@ -72,6 +84,7 @@ class BatchQueue {
   absl::Mutex mu_;
   std::deque<Entry> queue_ ABSL_GUARDED_BY(mu_);
   bool closed_ ABSL_GUARDED_BY(mu_) = false;
+  size_t expected_ ABSL_GUARDED_BY(mu_) = SIZE_MAX;
 };
 
 }  // namespace actioncache::engine

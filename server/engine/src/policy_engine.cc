@@ -80,10 +80,17 @@ class PolicyEngineImpl final : public PolicyEngine {
   void Predict(PredictInput input, Callback done) override {
     Pending p{std::move(input), std::move(done), absl::Now()};
     if (absl::Status s = Admit(p); !s.ok()) return p.done(s);
+    NoteActive(p.in.episode_id, p.received);
     if (!queue_.Push(p)) {
       return p.done(absl::ResourceExhaustedError(
           "policy server queue is full; retry later"));
     }
+  }
+
+  void EpisodeEnded(const std::string& episode_id) override {
+    absl::MutexLock lock(&active_mu_);
+    last_seen_.erase(episode_id);
+    queue_.SetExpected(last_seen_.size());
   }
 
   const std::string& fingerprint() const override { return fingerprint_; }
@@ -100,6 +107,10 @@ class PolicyEngineImpl final : public PolicyEngine {
 
  private:
   absl::Status Admit(Pending& p);
+  // Tells the queue how many episodes called Predict within the last
+  // second, this one included. Counted and published under one lock, so
+  // a stale count never overwrites a newer one.
+  void NoteActive(const std::string& episode, absl::Time now);
   void Work();
   void RunBatch(std::vector<Pending>& batch);
   // Cache phase of a batch. If the namespace is bound to another key
@@ -126,6 +137,11 @@ class PolicyEngineImpl final : public PolicyEngine {
   std::unique_ptr<ThreadPool> stager_;
   std::thread worker_;
 
+  absl::Mutex active_mu_;
+  absl::flat_hash_map<std::string, absl::Time> last_seen_
+      ABSL_GUARDED_BY(active_mu_);
+  absl::Time last_prune_ ABSL_GUARDED_BY(active_mu_);
+
   mutable absl::Mutex stats_mu_;
   EngineStats stats_ ABSL_GUARDED_BY(stats_mu_);
   int staging_in_flight_ ABSL_GUARDED_BY(stats_mu_) = 0;
@@ -149,6 +165,19 @@ absl::Status PolicyEngineImpl::Admit(Pending& p) {
     return absl::DeadlineExceededError("deadline passed before queueing");
   }
   return absl::OkStatus();
+}
+
+void PolicyEngineImpl::NoteActive(const std::string& episode,
+                                  absl::Time now) {
+  constexpr absl::Duration kWindow = absl::Seconds(1);
+  absl::MutexLock lock(&active_mu_);
+  last_seen_[episode] = now;
+  if (now - last_prune_ > kWindow / 10) {
+    absl::erase_if(last_seen_,
+                   [&](const auto& kv) { return now - kv.second > kWindow; });
+    last_prune_ = now;
+  }
+  queue_.SetExpected(last_seen_.size());
 }
 
 void PolicyEngineImpl::Work() {
@@ -277,6 +306,15 @@ void PolicyEngineImpl::RunBatch(std::vector<Pending>& batch) {
     reqs[i].start_step = model_.info().num_steps;  // nothing to compute
     reqs[i].capture_steps.clear();
   }
+  // Count the stagings now, before any answer goes out, so a caller that
+  // gets its answer and then calls FlushStaging (EndEpisode does) always
+  // waits for them.
+  int to_stage = 0;
+  for (const SampleRequest& r : reqs) to_stage += !r.capture_steps.empty();
+  {
+    absl::MutexLock lock(&stats_mu_);
+    staging_in_flight_ += to_stage;
+  }
   SamplerAdapter velocity(model_, **encoded);
   const ModelInfo& info = model_.info();
   const absl::Time head_start = absl::Now();
@@ -307,6 +345,8 @@ void PolicyEngineImpl::RunBatch(std::vector<Pending>& batch) {
     for (size_t i = 0; i < batch.size(); ++i) {
       if (!answered[i]) batch[i].done(results.status());
     }
+    absl::MutexLock lock(&stats_mu_);
+    staging_in_flight_ -= to_stage;
     return;
   }
   for (size_t i = 0; i < batch.size(); ++i) {
@@ -324,10 +364,7 @@ void PolicyEngineImpl::Stage(const Pending& p, const RowPlan& plan,
   for (const std::vector<float>& level : r.captured) {
     entry.value.insert(entry.value.end(), level.begin(), level.end());
   }
-  {
-    absl::MutexLock lock(&stats_mu_);
-    ++staging_in_flight_;
-  }
+  // staging_in_flight_ was raised for this entry in RunBatch.
   stager_->Schedule([this, episode = p.in.episode_id,
                      entry = std::move(entry)]() mutable {
     const absl::Status s =

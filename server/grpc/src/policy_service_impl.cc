@@ -128,6 +128,7 @@ absl::Status PolicyServiceImpl::End(const v1::EndEpisodeRequest& req,
   }
   absl::StatusOr<EpisodeRecord> record =
       episodes_.End(req.episode_id(), req.robot_id());
+  if (record.ok()) engine_->EpisodeEnded(req.episode_id());
   const bool known = record.ok();
   if (!known && record.status().code() != absl::StatusCode::kNotFound) {
     return record.status();

@@ -117,6 +117,9 @@ class PolicyEngine {
   // Blocking convenience wrapper around Predict.
   absl::StatusOr<PredictOutput> PredictSync(PredictInput input);
 
+  // The episode will send no more Predicts: batches stop waiting for it.
+  virtual void EpisodeEnded(const std::string& episode_id) = 0;
+
   virtual const std::string& fingerprint() const = 0;
   virtual const EngineOptions& options() const = 0;
   virtual EngineStats stats() const = 0;

@@ -1,0 +1,24 @@
+// actioncache_cli verbs for PolicyService.
+#ifndef ACTIONCACHE_CLIENT_POLICY_COMMANDS_H_
+#define ACTIONCACHE_CLIENT_POLICY_COMMANDS_H_
+
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "actioncache/client/policy_client.h"
+
+namespace actioncache::client {
+
+// True if `verb` is a policy verb (then RunPolicyCommand handles it).
+bool IsPolicyCommand(const std::string& verb);
+absl::Status RunPolicyCommand(const std::string& verb,
+                              const std::vector<std::string>& args,
+                              PolicyClient& client, uint64_t seed,
+                              std::ostream& out);
+const char* PolicyCommandsUsage();
+
+}  // namespace actioncache::client
+
+#endif  // ACTIONCACHE_CLIENT_POLICY_COMMANDS_H_
