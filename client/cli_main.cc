@@ -21,7 +21,8 @@
 ABSL_FLAG(std::string, target, "127.0.0.1:50052", "cache_service host:port");
 ABSL_FLAG(std::string, policy_target, "127.0.0.1:50051",
           "policy_server host:port (policy verbs)");
-ABSL_FLAG(uint64_t, seed, 1, "predict: seed of the synthetic observation");
+ABSL_FLAG(uint64_t, seed, 1,
+          "predict, lookup, stage: seed of the synthetic inputs");
 ABSL_FLAG(int64_t, timeout_ms, 5000, "deadline of each call");
 ABSL_FLAG(int64_t, wait_ms, 10000, "health: how long to wait for SERVING");
 ABSL_FLAG(std::string, fingerprint, "", "ns-create: key-space fingerprint");
@@ -130,6 +131,7 @@ absl::Status Run(const std::string& verb, std::vector<std::string> args) {
   ctx.cache = remote.get();
   ctx.args = std::move(args);
   ctx.out = &std::cout;
+  ctx.seed = absl::GetFlag(FLAGS_seed);
   if (absl::Status s = FillContext(ctx); !s.ok()) return s;
   return client::RunCacheCommand(verb, ctx);
 }

@@ -3,9 +3,11 @@
 #include <functional>
 #include <map>
 
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "actioncache/common/splitmix64.h"
 #include "actioncache/common/status_macros.h"
 
 namespace actioncache::client {
@@ -52,6 +54,47 @@ const char* StateName(cache::EpisodeState s) {
   return "unknown";
 }
 
+// A seeded random vector in [-0.5, 0.5): keys and values for manual
+// lookups and stages.
+std::vector<float> RandomFloats(uint64_t seed, int64_t n) {
+  SplitMix64 rng(seed);
+  std::vector<float> v(n);
+  for (float& x : v) x = static_cast<float>(rng.Next() >> 40) / (1 << 24) - 0.5f;
+  return v;
+}
+
+// Lookup and Stage with seeded random data, under the namespace's own
+// fingerprint (an operator's tool, not a policy server).
+absl::Status LookupCommand(CliContext& c) {
+  RETURN_IF_ERROR(NeedArgs(c, 1, "lookup NAME [--seed=N]"));
+  ASSIGN_OR_RETURN(cache::NamespaceInfo info, c.cache->GetNamespace(c.args[0]));
+  const std::vector<float> key = RandomFloats(c.seed, info.config.key_dim);
+  ASSIGN_OR_RETURN(cache::LookupResult r,
+                   c.cache->Lookup(c.args[0], info.config.key_space_fingerprint,
+                                   key, {}));
+  *c.out << absl::StrFormat("%s: entry %d, similarity %.4f, T_hit %.3f, "
+                            "%d value floats\n",
+                            r.hit ? "hit" : "miss", r.entry_id, r.similarity,
+                            r.t_hit, r.value.size());
+  return absl::OkStatus();
+}
+
+absl::Status StageCommand(CliContext& c) {
+  RETURN_IF_ERROR(NeedArgs(c, 3, "stage NAME EPISODE_ID STEP [--seed=N]"));
+  int64_t step;
+  if (!absl::SimpleAtoi(c.args[2], &step)) {
+    return absl::InvalidArgumentError("STEP must be an integer");
+  }
+  ASSIGN_OR_RETURN(cache::NamespaceInfo info, c.cache->GetNamespace(c.args[0]));
+  cache::StagedEntry e{step, RandomFloats(c.seed, info.config.key_dim),
+                       RandomFloats(c.seed + 1, info.config.ValueSize())};
+  ASSIGN_OR_RETURN(int64_t pending,
+                   c.cache->Stage(c.args[0], info.config.key_space_fingerprint,
+                                  c.args[1], {std::move(e)}));
+  *c.out << c.args[1] << ": " << pending << " entries pending\n";
+  return absl::OkStatus();
+}
+
 using Command = std::function<absl::Status(CliContext&)>;
 
 std::map<std::string, Command> Commands() {
@@ -94,6 +137,8 @@ std::map<std::string, Command> Commands() {
          PrintStats(c.args[0], s, *c.out);
          return absl::OkStatus();
        }},
+      {"lookup", LookupCommand},
+      {"stage", StageCommand},
       {"episode", [](CliContext& c) -> absl::Status {
          RETURN_IF_ERROR(NeedArgs(c, 2, "episode NAME EPISODE_ID"));
          ASSIGN_OR_RETURN(auto e, c.cache->GetEpisode(c.args[0], c.args[1]));
@@ -142,6 +187,8 @@ const char* CacheCommandsUsage() {
          "  ns-update NAME     change --t_hit, --capacity or --read_only\n"
          "  ns-drop NAME       delete a namespace and its entries\n"
          "  stats NAME         hit rate, similarity, commits, evictions\n"
+         "  lookup NAME        top-1 lookup of a random key (--seed)\n"
+         "  stage NAME ID STEP stage a random entry (--seed)\n"
          "  episode NAME ID    state of one episode\n"
          "  commit NAME ID     commit an episode's staged entries\n"
          "  abort NAME ID      discard an episode's staged entries\n"

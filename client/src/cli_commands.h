@@ -18,6 +18,7 @@ struct CliContext {
   cache::NamespaceConfig ns_config;   // from flags, for ns-create
   cache::NamespaceUpdate ns_update;   // from flags, for ns-update
   std::ostream* out = nullptr;
+  uint64_t seed = 1;                  // random keys and values (lookup, stage)
 };
 
 // Runs `verb`; INVALID_ARGUMENT for an unknown verb or missing arguments.

@@ -254,6 +254,20 @@ TEST_F(CacheServiceIntegrationTest, LookupBatchAnswersInOrder) {
   EXPECT_EQ((*r)[2].value, a.value);
 }
 
+TEST(CacheServicePortTest, SecondServerOnTheSamePortFailsToStart) {
+  const std::string dir = MakeTempDir("port_clash_");
+  const int port = PickFreePort();
+  CacheServiceProcess first(dir + "/a");
+  CacheServiceProcess second(dir + "/b");
+  ASSERT_EQ(0, system(("mkdir -p " + dir + "/a " + dir + "/b").c_str()));
+  ASSERT_TRUE(first.Start(port).ok());
+  // gRPC's default SO_REUSEPORT would let the second one share the port.
+  EXPECT_FALSE(second.Start(port).ok());
+  auto code = first.Stop(SIGTERM);
+  ASSERT_TRUE(code.ok());
+  EXPECT_EQ(*code, 0);
+}
+
 class SmallMessageLimitTest : public CacheServiceIntegrationTest {
  protected:
   void SetUp() override { StartService({"--max_message_bytes=4096"}); }

@@ -28,6 +28,10 @@ absl::Status WritePortFile(const std::string& path, int port) {
 }
 
 void Configure(const ServerOptions& o, grpc::ServerBuilder& b) {
+  // gRPC sets SO_REUSEPORT by default, which lets a second server bind
+  // the same port and silently take half the connections; a cache service
+  // must own its port, so a clash fails at start-up instead.
+  b.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
   b.SetMaxReceiveMessageSize(o.max_message_bytes);
   b.SetMaxSendMessageSize(o.max_message_bytes);
   if (o.max_concurrent_streams > 0) {
