@@ -28,6 +28,9 @@
 ABSL_FLAG(double, seconds, 3.0, "duration of each throughput run");
 ABSL_FLAG(int32_t, repeats, 40, "Predicts per latency row");
 ABSL_FLAG(int64_t, capacity, 3000, "entries in the cache for the hit path");
+ABSL_FLAG(std::string, cache_target, "",
+          "host:port of a running cache_service to use instead of one served "
+          "from this process (the embedded row is then skipped)");
 
 namespace {
 
@@ -120,7 +123,9 @@ void Latency(engine::ModelBackend& model, int repeats) {
   auto runner = std::move(*actioncache::rpc::ServerRunner::Start({}, {&service}));
   runner->SetServing(true);
   actioncache::client::RemoteCacheOptions ro;
-  ro.channel.target = absl::StrCat("127.0.0.1:", runner->port());
+  const std::string external = absl::GetFlag(FLAGS_cache_target);
+  ro.channel.target =
+      external.empty() ? absl::StrCat("127.0.0.1:", runner->port()) : external;
   ro.lookup_timeout = absl::Seconds(1);
   auto remote = actioncache::client::NewRemoteCache(ro);
 
@@ -133,17 +138,18 @@ void Latency(engine::ModelBackend& model, int repeats) {
   auto e = std::move(*engine::PolicyEngine::Create(eo, &model, remote.get()));
   // Create the namespace, fill it, then make variant 1 a committed entry.
   e->PredictSync(Input(999, "warm")).IgnoreError();
-  Fill(*local, "bench", e->fingerprint(), absl::GetFlag(FLAGS_capacity) - 1);
+  cache::Cache& store = external.empty() ? *local : *remote;
+  Fill(store, "bench", e->fingerprint(), absl::GetFlag(FLAGS_capacity) - 1);
   auto target = e->PredictSync(Input(1, "target"));
   e->FlushStaging();
-  auto committed = local->Commit("bench", "target", "t");
+  auto committed = store.Commit("bench", "target", "t");
   if (!target.ok() || !committed.ok()) {
     std::fprintf(stderr, "setting up the hit entry failed: %s / %s\n",
                  target.status().ToString().c_str(),
                  committed.status().ToString().c_str());
   }
   std::printf("\nLatency, one robot, C = %lld entries, d = 500 (p50, us)\n\n",
-              static_cast<long long>(local->GetStats("bench")->entries));
+              static_cast<long long>(store.GetStats("bench")->entries));
   std::printf("| path | NFE | encode | key projection | lookup | action head "
               "| total | head speedup (incl. projection + lookup) |\n"
               "|---|---:|---:|---:|---:|---:|---:|---:|\n");
@@ -167,6 +173,7 @@ void Latency(engine::ModelBackend& model, int repeats) {
   hit0.n_hit = 0;
   LatencyRow(*e, "ActionCache hit, N_hit = 0", hit0, 1, repeats, full);
   // The same namespace through the embedded library: no RPC on the path.
+  if (!external.empty()) return;
   auto embedded =
       std::move(*engine::PolicyEngine::Create(eo, &model, local.get()));
   LatencyRow(*embedded, "hit, N_hit = 1, embedded cache", hit1, 1, repeats,
