@@ -13,10 +13,7 @@
 #include <vector>
 
 #include "absl/flags/flag.h"
-#include "absl/flags/parse.h"
-#include "absl/flags/usage.h"
-#include "absl/flags/usage_config.h"
-#include "absl/strings/match.h"
+#include "actioncache/common/program_flags.h"
 #include "absl/strings/str_split.h"
 #include "absl/time/clock.h"
 #include "actioncache/cache/cache.h"
@@ -109,13 +106,9 @@ Percentiles TimeLookups(cache::Cache& cache, const std::string& ns,
 }  // namespace
 
 int main(int argc, char** argv) {
-  absl::SetProgramUsageMessage("Cache lookup latency benchmark");
-  absl::FlagsUsageConfig usage;
-  usage.contains_help_flags = [](absl::string_view path) {
-    return absl::EndsWith(path, "_bench.cc");
-  };
-  absl::SetFlagsUsageConfig(usage);
-  absl::ParseCommandLine(argc, argv);
+  actioncache::ParseProgramFlags(
+      argc, argv,
+      "Cache lookup latency benchmark", "_bench.cc");
   const int d = absl::GetFlag(FLAGS_key_dim);
   const int n = absl::GetFlag(FLAGS_queries);
 

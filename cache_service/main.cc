@@ -5,10 +5,7 @@
 #include <thread>
 
 #include "absl/flags/flag.h"
-#include "absl/flags/parse.h"
-#include "absl/flags/usage.h"
-#include "absl/flags/usage_config.h"
-#include "absl/strings/match.h"
+#include "actioncache/common/program_flags.h"
 #include "absl/synchronization/notification.h"
 #include "actioncache/cache/cache.h"
 #include "actioncache/cache_grpc/cache_service_impl.h"
@@ -134,17 +131,11 @@ int Serve() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  absl::SetProgramUsageMessage(
+  actioncache::ParseProgramFlags(
+      argc, argv,
       "Serves actioncache.v1.CacheService: the fleet-shared cache of action "
       "chunks.\nUsage: cache_service --listen=127.0.0.1:50052 "
       "--db_path=/var/lib/actioncache/cache.db");
-  absl::FlagsUsageConfig usage;
-  // --help lists this program's own flags (those defined in a main.cc).
-  usage.contains_help_flags = [](absl::string_view path) {
-    return absl::EndsWith(path, "main.cc");
-  };
-  absl::SetFlagsUsageConfig(usage);
-  absl::ParseCommandLine(argc, argv);
   spdlog::set_level(spdlog::level::from_str(absl::GetFlag(FLAGS_log_level)));
   return Serve();
 }

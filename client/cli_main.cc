@@ -5,10 +5,7 @@
 #include <iostream>
 
 #include "absl/flags/flag.h"
-#include "absl/flags/parse.h"
-#include "absl/flags/usage.h"
-#include "absl/flags/usage_config.h"
-#include "absl/strings/match.h"
+#include "actioncache/common/program_flags.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
@@ -139,17 +136,13 @@ absl::Status Run(const std::string& verb, std::vector<std::string> args) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  absl::SetProgramUsageMessage(absl::StrCat(
+  std::vector<char*> rest = actioncache::ParseProgramFlags(
+      argc, argv,
+      absl::StrCat(
       "Calls actioncache.v1.CacheService and PolicyService.\nUsage: "
       "actioncache_cli [flags] COMMAND [ARGS]\nCache commands (--target):\n",
       client::CacheCommandsUsage(), "Policy commands (--policy_target):\n",
       client::PolicyCommandsUsage()));
-  absl::FlagsUsageConfig usage;
-  usage.contains_help_flags = [](absl::string_view path) {
-    return absl::EndsWith(path, "main.cc");
-  };
-  absl::SetFlagsUsageConfig(usage);
-  std::vector<char*> rest = absl::ParseCommandLine(argc, argv);
   if (rest.size() < 2) {
     std::cerr << absl::ProgramUsageMessage() << "\n";
     return 2;

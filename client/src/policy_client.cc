@@ -1,33 +1,19 @@
 #include "actioncache/client/policy_client.h"
 
-#include <thread>
 
 #include "absl/strings/str_cat.h"
 #include "actioncache/common/splitmix64.h"
 #include "actioncache/rpc/status.h"
+#include "retry.h"
 
 namespace actioncache::client {
 namespace {
 
-// Runs `call` until it succeeds, fails with anything but UNAVAILABLE, the
-// attempts are used up, or the deadline would pass during the backoff.
-template <typename Fn>
-absl::Status WithRetries(int attempts, absl::Duration timeout, Fn call) {
-  const absl::Time deadline = absl::Now() + timeout;
-  absl::Duration backoff = absl::Milliseconds(50);
-  grpc::Status s;
-  for (int i = 0; i < std::max(1, attempts); ++i) {
-    grpc::ClientContext ctx;
-    ctx.set_deadline(absl::ToChronoTime(deadline));
-    s = call(&ctx);
-    if (s.error_code() != grpc::StatusCode::UNAVAILABLE ||
-        absl::Now() + backoff >= deadline) {
-      break;
-    }
-    std::this_thread::sleep_for(absl::ToChronoMilliseconds(backoff));
-    backoff *= 2;
-  }
-  return rpc::FromGrpcStatus(s);
+RetryPolicy Policy(int attempts, absl::Duration timeout) {
+  RetryPolicy p;
+  p.attempts = attempts;
+  p.timeout = timeout;
+  return p;
 }
 
 }  // namespace
@@ -44,8 +30,8 @@ absl::StatusOr<v1::StartEpisodeResponse> PolicyClient::StartEpisode(
   req.set_robot_id(robot_id);
   req.set_task(task);
   v1::StartEpisodeResponse resp;
-  absl::Status s = WithRetries(
-      options_.max_attempts, options_.timeout, [&](grpc::ClientContext* c) {
+  absl::Status s = CallWithRetries(
+      Policy(options_.max_attempts, options_.timeout), [&](grpc::ClientContext* c) {
         return stub_->StartEpisode(c, req, &resp);
       });
   if (!s.ok()) return s;
@@ -61,7 +47,7 @@ absl::StatusOr<v1::PredictResponse> PolicyClient::Predict(
   *req.mutable_observation() = observation;
   *req.mutable_options() = options;
   v1::PredictResponse resp;
-  absl::Status s = WithRetries(1, options_.predict_timeout,
+  absl::Status s = CallWithRetries(Policy(1, options_.predict_timeout),
                                [&](grpc::ClientContext* c) {
                                  return stub_->Predict(c, req, &resp);
                                });
@@ -83,8 +69,8 @@ absl::StatusOr<v1::EndEpisodeResponse> PolicyClient::EndEpisode(
   req.set_outcome(outcome);
   req.set_request_id(request_id);
   v1::EndEpisodeResponse resp;
-  absl::Status s = WithRetries(
-      options_.max_attempts, options_.timeout, [&](grpc::ClientContext* c) {
+  absl::Status s = CallWithRetries(
+      Policy(options_.max_attempts, options_.timeout), [&](grpc::ClientContext* c) {
         return stub_->EndEpisode(c, req, &resp);
       });
   if (!s.ok()) return s;
@@ -93,8 +79,8 @@ absl::StatusOr<v1::EndEpisodeResponse> PolicyClient::EndEpisode(
 
 absl::StatusOr<v1::PolicyInfo> PolicyClient::GetPolicyInfo() {
   v1::PolicyInfo resp;
-  absl::Status s = WithRetries(
-      options_.max_attempts, options_.timeout, [&](grpc::ClientContext* c) {
+  absl::Status s = CallWithRetries(
+      Policy(options_.max_attempts, options_.timeout), [&](grpc::ClientContext* c) {
         return stub_->GetPolicyInfo(c, v1::GetPolicyInfoRequest(), &resp);
       });
   if (!s.ok()) return s;

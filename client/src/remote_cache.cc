@@ -1,6 +1,5 @@
 #include "actioncache/client/remote_cache.h"
 
-#include <thread>
 
 #include "absl/container/flat_hash_map.h"
 #include "absl/synchronization/mutex.h"
@@ -10,6 +9,7 @@
 #include "actioncache/rpc/status.h"
 #include "actioncache/rpc/tensor_codec.h"
 #include "actioncache/v1/cache_service.grpc.pb.h"
+#include "retry.h"
 
 namespace actioncache::client {
 namespace {
@@ -192,22 +192,13 @@ class RemoteCache final : public cache::Cache {
                     absl::Duration timeout = absl::ZeroDuration(),
                     int attempts = 0) {
     if (timeout == absl::ZeroDuration()) timeout = options_.timeout;
-    if (attempts == 0) attempts = std::max(1, options_.max_attempts);
-    const absl::Time deadline = absl::Now() + timeout;
-    absl::Duration backoff = options_.initial_backoff;
-    grpc::Status s;
-    for (int i = 0; i < attempts; ++i) {
-      grpc::ClientContext ctx;
-      ctx.set_deadline(absl::ToChronoTime(deadline));
-      s = (stub_.get()->*method)(&ctx, req, resp);
-      if (s.error_code() != grpc::StatusCode::UNAVAILABLE ||
-          absl::Now() + backoff >= deadline) {
-        break;
-      }
-      std::this_thread::sleep_for(absl::ToChronoMilliseconds(backoff));
-      backoff *= 2;
-    }
-    return rpc::FromGrpcStatus(s);
+    RetryPolicy policy;
+    policy.attempts = attempts == 0 ? options_.max_attempts : attempts;
+    policy.timeout = timeout;
+    policy.initial_backoff = options_.initial_backoff;
+    return CallWithRetries(policy, [&](grpc::ClientContext* ctx) {
+      return (stub_.get()->*method)(ctx, req, resp);
+    });
   }
 
   const RemoteCacheOptions options_;
