@@ -18,3 +18,5 @@ if(ACTIONCACHE_BUILD_SERVICES)
   ac_add_test(observation_codec_test SOURCES observation_codec_test.cc
     LIBS ac_policy_grpc)
 endif()
+ac_add_test(sim_task_test SOURCES sim_task_test.cc LIBS ac_sim)
+ac_add_test(render_test SOURCES render_test.cc LIBS ac_sim)

@@ -1,0 +1,223 @@
+// Overhead and wrist camera renderers (see render.h).
+//
+// Details fixed here where render.h is loose:
+// - Images are size x size (size < 0 is treated as 0), filled by testing
+//   each pixel centre (no supersampling). Pixel (row, col) of the
+//   overhead image has its centre at x = kTableMaxX - (row + 0.5) * dx,
+//   y = kTableMaxY - (col + 0.5) * dy, with dx = (kTableMaxX - kTableMinX)
+//   / size and dy = (kTableMaxY - kTableMinY) / size (pixels are not
+//   square: the table is 0.35 m x 0.40 m).
+// - Table colour (150, 130, 100). Overhead bodies are lightened by
+//   min(40, 200 * (z + height)) per channel (full +40 at a 0.2 m top).
+// - Arm: grey (r = g = b) segments 0.012 m wide, grey level
+//   100 + min(80, 200 * z) with z interpolated along each segment.
+// - Jaws: two 0.02 m x 0.008 m bars, colour (50, 50, 50), parallel to the
+//   grasp yaw direction (cos yaw, sin yaw) and on either side of the tip;
+//   the gap between their inner faces is the opening,
+//   0.04 m * clamp(q[kGripper], 0, 1.745) / 1.745.
+// - Wrist image: up = (cos yaw, sin yaw), right = (sin yaw, -cos yaw)
+//   (i.e. as the overhead image when yaw = 0), spanning 0.12 m in both
+//   directions. Ground colour is the topmost visible body whose top is
+//   strictly below the tip (ties: later in scene order), else the table
+//   at height 0, scaled by 1 - min(0.6, max(0, tip.z - top) / 0.3). The
+//   jaws are full-height vertical bars of the same colour and width as
+//   above, with the same inner gap, in the 0.12 m scale.
+#include "actioncache/sim/render.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+
+#include "actioncache/sim/scene.h"
+#include "actioncache/sim/so101.h"
+
+namespace actioncache::sim {
+namespace {
+
+constexpr Rgb kTableColor{150, 130, 100};
+constexpr Rgb kJawColor{50, 50, 50};
+constexpr double kMaxBodyLighten = 40.0;
+constexpr double kBodyLightenPerMetre = 200.0;
+constexpr double kArmWidth = 0.012;
+constexpr double kArmGreyBase = 100.0;
+constexpr double kMaxArmLighten = 80.0;
+constexpr double kArmLightenPerMetre = 200.0;
+constexpr double kJawLength = 0.02;
+constexpr double kJawWidth = 0.008;
+constexpr double kMaxJawOpening = 0.04;
+constexpr double kGripperWide = 1.745;
+constexpr double kWristSpan = 0.12;
+constexpr double kMaxDarken = 0.6;
+constexpr double kDarkenDepth = 0.3;
+
+struct Vec2 {
+  double x = 0, y = 0;
+};
+
+uint8_t ToByte(double v) {
+  return static_cast<uint8_t>(std::lround(std::clamp(v, 0.0, 255.0)));
+}
+
+Rgb Lighten(Rgb c, double add) {
+  return {ToByte(c.r + add), ToByte(c.g + add), ToByte(c.b + add)};
+}
+
+Rgb Scale(Rgb c, double f) {
+  return {ToByte(c.r * f), ToByte(c.g * f), ToByte(c.b * f)};
+}
+
+Image MakeImage(int size) {
+  Image img;
+  img.height = img.width = std::max(size, 0);
+  img.rgb.assign(static_cast<size_t>(img.height) * img.width * 3, 0);
+  return img;
+}
+
+void Set(Image& img, int row, int col, Rgb c) {
+  const size_t i = (static_cast<size_t>(row) * img.width + col) * 3;
+  img.rgb[i] = c.r;
+  img.rgb[i + 1] = c.g;
+  img.rgb[i + 2] = c.b;
+}
+
+double Top(const Body& b) { return b.z + b.height; }
+
+bool Covers(const Body& b, Vec2 p) {
+  const double dx = p.x - b.x, dy = p.y - b.y;
+  if (b.shape == Shape::kDisc) {
+    const double r = b.size_x / 2;
+    return dx * dx + dy * dy <= r * r;
+  }
+  const double c = std::cos(b.yaw), s = std::sin(b.yaw);
+  const double lx = c * dx + s * dy, ly = -s * dx + c * dy;
+  return std::abs(lx) <= b.size_x / 2 && std::abs(ly) <= b.size_y / 2;
+}
+
+// Planar distance from p to segment ab; *t gets the nearest point's
+// parameter in [0, 1].
+double SegmentDistance(Vec2 p, Vec2 a, Vec2 b, double* t) {
+  const double ex = b.x - a.x, ey = b.y - a.y;
+  const double len2 = ex * ex + ey * ey;
+  *t = len2 > 1e-12
+           ? std::clamp(((p.x - a.x) * ex + (p.y - a.y) * ey) / len2, 0.0, 1.0)
+           : 0.0;
+  return std::hypot(p.x - (a.x + *t * ex), p.y - (a.y + *t * ey));
+}
+
+double JawOpening(const Joints& q) {
+  return kMaxJawOpening * std::clamp(q[kGripper], 0.0, kGripperWide) /
+         kGripperWide;
+}
+
+// Topmost-last body colour over the table, overhead shading.
+Rgb OverheadGround(const Scene& scene, Vec2 p) {
+  Rgb c = kTableColor;
+  for (const Body& b : scene.bodies) {
+    if (!b.visible || !Covers(b, p)) continue;
+    c = Lighten(b.color, std::min(kMaxBodyLighten, kBodyLightenPerMetre *
+                                                       std::max(0.0, Top(b))));
+  }
+  return c;
+}
+
+// Grey of the last arm segment covering p, if any.
+bool ArmPixel(const ArmPose& pose, Vec2 p, Rgb* out) {
+  const Vec3* chain[] = {&pose.base, &pose.shoulder, &pose.elbow, &pose.wrist,
+                         &pose.tip};
+  bool hit = false;
+  for (int i = 0; i + 1 < 5; ++i) {
+    const Vec3& a = *chain[i];
+    const Vec3& b = *chain[i + 1];
+    double t = 0;
+    if (SegmentDistance(p, {a.x, a.y}, {b.x, b.y}, &t) > kArmWidth / 2)
+      continue;
+    const double z = std::max(0.0, a.z + t * (b.z - a.z));
+    const double g =
+        kArmGreyBase + std::min(kMaxArmLighten, kArmLightenPerMetre * z);
+    *out = Lighten({0, 0, 0}, g);
+    hit = true;
+  }
+  return hit;
+}
+
+bool JawPixel(const ArmPose& pose, double opening, Vec2 p) {
+  const Vec2 d{std::cos(pose.yaw), std::sin(pose.yaw)};
+  const Vec2 n{-d.y, d.x};
+  const double offset = opening / 2 + kJawWidth / 2;
+  for (const double side : {-1.0, 1.0}) {
+    const Vec2 c{pose.tip.x + side * offset * n.x,
+                 pose.tip.y + side * offset * n.y};
+    const Vec2 a{c.x - d.x * kJawLength / 2, c.y - d.y * kJawLength / 2};
+    const Vec2 b{c.x + d.x * kJawLength / 2, c.y + d.y * kJawLength / 2};
+    double t = 0;
+    if (SegmentDistance(p, a, b, &t) <= kJawWidth / 2) return true;
+  }
+  return false;
+}
+
+// Wrist-camera ground colour at table point p, seen from height tip_z.
+Rgb WristGround(const Scene& scene, double tip_z, Vec2 p) {
+  const Body* best = nullptr;
+  for (const Body& b : scene.bodies) {
+    if (!b.visible || Top(b) >= tip_z || !Covers(b, p)) continue;
+    if (best == nullptr || Top(b) >= Top(*best)) best = &b;
+  }
+  const double top = best != nullptr ? Top(*best) : 0.0;
+  const double depth = std::max(0.0, tip_z - top);
+  const double f = 1.0 - std::min(kMaxDarken, depth / kDarkenDepth);
+  return Scale(best != nullptr ? best->color : kTableColor, f);
+}
+
+}  // namespace
+
+Rgb Image::At(int row, int col) const {
+  assert(row >= 0 && row < height && col >= 0 && col < width);
+  const size_t i = (static_cast<size_t>(row) * width + col) * 3;
+  return {rgb[i], rgb[i + 1], rgb[i + 2]};
+}
+
+Image RenderOverhead(const Scene& scene, int size) {
+  Image img = MakeImage(size);
+  const ArmPose pose = ForwardKinematics(scene.joints);
+  const double opening = JawOpening(scene.joints);
+  const double dx = (kTableMaxX - kTableMinX) / img.height;
+  const double dy = (kTableMaxY - kTableMinY) / img.width;
+  for (int row = 0; row < img.height; ++row) {
+    for (int col = 0; col < img.width; ++col) {
+      const Vec2 p{kTableMaxX - (row + 0.5) * dx,
+                   kTableMaxY - (col + 0.5) * dy};
+      Rgb c = OverheadGround(scene, p);
+      ArmPixel(pose, p, &c);
+      if (JawPixel(pose, opening, p)) c = kJawColor;
+      Set(img, row, col, c);
+    }
+  }
+  return img;
+}
+
+Image RenderWrist(const Scene& scene, int size) {
+  Image img = MakeImage(size);
+  const ArmPose pose = ForwardKinematics(scene.joints);
+  const double opening = JawOpening(scene.joints);
+  const Vec2 up{std::cos(pose.yaw), std::sin(pose.yaw)};
+  const Vec2 right{up.y, -up.x};
+  for (int row = 0; row < img.height; ++row) {
+    const double v = (0.5 - (row + 0.5) / img.height) * kWristSpan;
+    for (int col = 0; col < img.width; ++col) {
+      const double u = ((col + 0.5) / img.width - 0.5) * kWristSpan;
+      const double au = std::abs(u);
+      if (au >= opening / 2 && au <= opening / 2 + kJawWidth) {
+        Set(img, row, col, kJawColor);
+        continue;
+      }
+      const Vec2 p{pose.tip.x + v * up.x + u * right.x,
+                   pose.tip.y + v * up.y + u * right.y};
+      Set(img, row, col, WristGround(scene, pose.tip.z, p));
+    }
+  }
+  return img;
+}
+
+}  // namespace actioncache::sim

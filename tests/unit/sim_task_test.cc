@@ -1,0 +1,152 @@
+// The simulated SO-101: kinematics, the press-button task's rules, and the
+// scripted expert's multimodality (either mode succeeds, their average
+// fails).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "actioncache/sim/expert.h"
+#include "actioncache/sim/observation.h"
+#include "actioncache/sim/so101.h"
+#include "actioncache/sim/task.h"
+
+namespace actioncache::sim {
+namespace {
+
+StepResult RunPlan(Task& task, const std::vector<Joints>& plan) {
+  StepResult r;
+  for (size_t i = 0; !r.done; ++i) {
+    r = task.Step(plan[std::min(i, plan.size() - 1)]);
+  }
+  return r;
+}
+
+TEST(So101Test, InverseKinematicsReachesTheWorkspace) {
+  for (double x = 0.14; x <= 0.34; x += 0.02) {
+    for (double y = -0.15; y <= 0.15; y += 0.03) {
+      for (double z : {0.0, 0.03, 0.07}) {
+        auto q = InverseKinematicsDown({x, y, z}, 0.3, 0.5);
+        ASSERT_TRUE(q.has_value()) << x << " " << y << " " << z;
+        const ArmPose p = ForwardKinematics(*q);
+        EXPECT_NEAR(p.tip.x, x, 1e-9);
+        EXPECT_NEAR(p.tip.y, y, 1e-9);
+        EXPECT_NEAR(p.tip.z, z, 1e-9);
+        EXPECT_GT(p.tool_angle, M_PI - 0.95);  // pointing down-ish
+        EXPECT_EQ(Clamp(*q), *q);
+      }
+    }
+  }
+  EXPECT_FALSE(InverseKinematicsDown({0.6, 0, 0}, 0, 0).has_value());
+}
+
+TEST(So101Test, JointsMoveAtBoundedSpeedWithinLimits) {
+  Joints q = HomeJoints();
+  Joints far = q;
+  far[kPan] = 5.0;  // beyond the limit
+  for (int i = 0; i < 100; ++i) {
+    const Joints next = MoveToward(q, far);
+    EXPECT_LE(std::abs(next[kPan] - q[kPan]), kMaxJointStep + 1e-12);
+    q = next;
+  }
+  EXPECT_DOUBLE_EQ(q[kPan], JointLimits()[kPan].hi);
+}
+
+TEST(PressButtonTest, LayoutIsDeterministicBySeed) {
+  auto a = MakeTask("press_button"), b = MakeTask("press_button");
+  a->Reset(7);
+  b->Reset(7);
+  EXPECT_EQ(a->instruction(), b->instruction());
+  ASSERT_EQ(a->scene().bodies.size(), 4u);
+  EXPECT_EQ(a->scene().bodies[0].x, b->scene().bodies[0].x);
+  b->Reset(8);
+  EXPECT_NE(a->scene().bodies[0].x, b->scene().bodies[0].x);
+}
+
+class ExpertTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(ExpertTest, EitherModeSucceedsTheirAverageFails) {
+  auto task = MakeTask(GetParam());
+  ASSERT_TRUE(task);
+  int mode_ok[2] = {0, 0}, average_ok = 0;
+  constexpr int kSeeds = 60;
+  for (int seed = 0; seed < kSeeds; ++seed) {
+    for (int mode : {0, 1, -1}) {
+      task->Reset(seed);
+      auto plan = PlanThrough(task->scene().joints,
+                              task->ExpertWaypoints(mode));
+      ASSERT_TRUE(plan.ok()) << plan.status() << " seed " << seed;
+      const StepResult r = RunPlan(*task, *plan);
+      if (mode >= 0) mode_ok[mode] += r.success;
+      if (mode < 0) average_ok += r.success;
+    }
+  }
+  EXPECT_GE(mode_ok[0], kSeeds * 95 / 100);
+  EXPECT_GE(mode_ok[1], kSeeds * 95 / 100);
+  EXPECT_LE(average_ok, kSeeds * 10 / 100);
+}
+
+INSTANTIATE_TEST_SUITE_P(AllTasks, ExpertTest,
+                         ::testing::ValuesIn(TaskNames()));
+
+TEST(PickPlaceTest, JawsAlongTheBlockDoNotHoldIt) {
+  auto task = MakeTask("pick_place");
+  task->Reset(11);
+  // The average of the two modes closes the jaws along the block: the
+  // block stays on the table.
+  auto plan = PlanThrough(task->scene().joints, task->ExpertWaypoints(-1));
+  ASSERT_TRUE(plan.ok());
+  std::vector<Body> before = task->scene().bodies;
+  StepResult r;
+  for (size_t i = 0; i < plan->size() && !r.done; ++i) r = task->Step((*plan)[i]);
+  EXPECT_FALSE(r.success);
+  int moved = 0;
+  for (size_t i = 0; i < before.size(); ++i) {
+    moved += before[i].x != task->scene().bodies[i].x;
+  }
+  EXPECT_EQ(moved, 0);
+}
+
+TEST(PressButtonTest, PressingAnotherButtonFails) {
+  auto task = MakeTask("press_button");
+  task->Reset(3);
+  const std::string target = task->instruction();
+  // Find a button that is not the target and press it from above.
+  for (int i = 0; i < 3; ++i) {
+    const Body& b = task->scene().bodies[i];
+    if (target.find(b.name) != std::string::npos) continue;
+    task->Reset(3);
+    auto plan = PlanThrough(task->scene().joints,
+                            {{{b.x, b.y, 0.2}, 0, kGripperClosed},
+                             {{b.x, b.y, 0.004}, 0, kGripperClosed}});
+    ASSERT_TRUE(plan.ok());
+    const StepResult r = RunPlan(*task, *plan);
+    EXPECT_TRUE(r.done);
+    EXPECT_FALSE(r.success) << r.reason;
+    return;
+  }
+}
+
+TEST(PressButtonTest, DoingNothingRunsOutOfTime) {
+  auto task = MakeTask("press_button");
+  task->Reset(1);
+  StepResult r;
+  while (!r.done) r = task->Step(HomeJoints());
+  EXPECT_FALSE(r.success);
+  EXPECT_EQ(task->steps(), task->max_steps());
+}
+
+TEST(ObservationTest, CarriesCamerasJointsAndInstruction) {
+  auto task = MakeTask("pick_place");
+  task->Reset(4);
+  const SimObservation o = Observe(*task);
+  EXPECT_EQ(o.overhead.rgb.size(), 64u * 64 * 3);
+  EXPECT_EQ(o.wrist.rgb.size(), 64u * 64 * 3);
+  EXPECT_FLOAT_EQ(o.state[kElbow], static_cast<float>(HomeJoints()[kElbow]));
+  EXPECT_EQ(o.instruction, task->instruction());
+  // Another layout looks different from overhead.
+  task->Reset(5);
+  EXPECT_NE(Observe(*task).overhead.rgb, o.overhead.rgb);
+}
+
+}  // namespace
+}  // namespace actioncache::sim
