@@ -18,9 +18,12 @@ Joints MoveToward(const Joints& current, const Joints& targets) {
 std::unique_ptr<Task> MakeTask(const std::string& name) {
   if (name == "press_button") return NewPressButtonTask();
   if (name == "pick_place") return NewPickPlaceTask();
+  if (name == "drawer") return NewDrawerTask();
   return nullptr;
 }
 
-std::vector<std::string> TaskNames() { return {"press_button", "pick_place"}; }
+std::vector<std::string> TaskNames() {
+  return {"press_button", "pick_place", "drawer"};
+}
 
 }  // namespace actioncache::sim

@@ -11,6 +11,7 @@ namespace actioncache::sim {
 
 std::unique_ptr<Task> NewPressButtonTask();
 std::unique_ptr<Task> NewPickPlaceTask();
+std::unique_ptr<Task> NewDrawerTask();
 
 // Angle wrapped to (-pi, pi].
 double WrapAngle(double a);

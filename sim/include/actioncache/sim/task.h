@@ -54,7 +54,7 @@ class Task {
   virtual int max_steps() const = 0;
 };
 
-// "press_button" or "pick_place"; nullptr for an unknown name.
+// "press_button", "pick_place" or "drawer"; nullptr for an unknown name.
 std::unique_ptr<Task> MakeTask(const std::string& name);
 std::vector<std::string> TaskNames();
 
