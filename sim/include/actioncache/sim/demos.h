@@ -1,0 +1,39 @@
+// Expert demonstrations for training the demo policy: the scripted expert
+// runs each layout with a random mode (so the data is multimodal), and
+// every control step of a successful episode becomes one sample: what the
+// robot observed and the next H joint targets the expert commanded.
+#ifndef ACTIONCACHE_SIM_DEMOS_H_
+#define ACTIONCACHE_SIM_DEMOS_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "actioncache/sim/observation.h"
+
+namespace actioncache::sim {
+
+struct DemoSample {
+  SimObservation observation;
+  std::vector<float> chunk;  // H x kNumJoints absolute joint targets
+};
+
+struct DemoOptions {
+  std::vector<std::string> tasks = TaskNames();
+  uint64_t first_seed = 0;  // layouts first_seed .. first_seed + layouts - 1
+  int layouts = 100;        // per task
+  int horizon = 10;         // H
+  int image_size = 64;
+  int every = 1;            // keep one step in `every`
+};
+
+struct DemoSet {
+  std::vector<DemoSample> samples;
+  int episodes = 0, successes = 0;
+};
+
+DemoSet CollectDemos(const DemoOptions& options);
+
+}  // namespace actioncache::sim
+
+#endif  // ACTIONCACHE_SIM_DEMOS_H_

@@ -1,0 +1,11 @@
+# ac_trainer: trains the demo flow policy on expert demonstrations with
+# LibTorch and saves it as TorchScript; train_policy is its command line.
+add_library(ac_trainer src/flow_policy.cc)
+target_include_directories(ac_trainer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${TORCH_INCLUDE_DIRS})
+target_link_libraries(ac_trainer PUBLIC ac_sim absl::status absl::statusor
+  PRIVATE ${TORCH_LIBRARIES} absl::strings absl::str_format)
+
+add_executable(train_policy train_main.cc)
+target_link_libraries(train_policy PRIVATE ac_trainer absl::flags
+  absl::flags_parse absl::flags_usage absl::strings absl::time)

@@ -1,0 +1,69 @@
+// train_policy: collects expert demonstrations in the simulator and trains
+// the demo flow policy, writing a TorchScript file policy_server serves.
+//   build/sim/train/train_policy --out=demo_policy.pt --layouts=200 --epochs=20
+#include <iostream>
+
+#include "absl/flags/flag.h"
+#include "absl/strings/str_split.h"
+#include "absl/time/clock.h"
+#include "actioncache/common/program_flags.h"
+#include "actioncache/sim/demos.h"
+#include "actioncache/train/flow_policy.h"
+
+ABSL_FLAG(std::string, out, "demo_policy.pt", "TorchScript file to write");
+ABSL_FLAG(std::string, tasks, "press_button,pick_place,drawer",
+          "tasks to demonstrate");
+ABSL_FLAG(int32_t, layouts, 200, "training layouts per task (seeds from 0)");
+ABSL_FLAG(uint64_t, first_seed, 0, "first layout seed");
+ABSL_FLAG(int32_t, every, 1, "keep one demo step in this many");
+ABSL_FLAG(int32_t, epochs, 20, "training epochs");
+ABSL_FLAG(int32_t, batch, 64, "batch size");
+ABSL_FLAG(double, lr, 1e-3, "Adam learning rate");
+ABSL_FLAG(uint64_t, seed, 0, "training seed");
+ABSL_FLAG(int32_t, threads, 2, "LibTorch threads");
+ABSL_FLAG(int32_t, conv_channels, 32, "encoder conv channels");
+ABSL_FLAG(int32_t, cond_dim, 256, "condition size");
+ABSL_FLAG(int32_t, head_hidden, 1024, "action head width");
+ABSL_FLAG(int32_t, head_layers, 3, "action head hidden layers");
+
+int main(int argc, char** argv) {
+  actioncache::ParseProgramFlags(
+      argc, argv,
+      "Trains the demo flow policy on the simulator's expert "
+      "demonstrations.\nUsage: train_policy --out=demo_policy.pt");
+  namespace sim = actioncache::sim;
+  namespace train = actioncache::train;
+  sim::DemoOptions d;
+  d.tasks = absl::StrSplit(absl::GetFlag(FLAGS_tasks), ',');
+  d.layouts = absl::GetFlag(FLAGS_layouts);
+  d.first_seed = absl::GetFlag(FLAGS_first_seed);
+  d.every = absl::GetFlag(FLAGS_every);
+  const absl::Time start = absl::Now();
+  sim::DemoSet demos = sim::CollectDemos(d);
+  std::cout << "demonstrations: " << demos.successes << "/" << demos.episodes
+            << " expert episodes succeeded, " << demos.samples.size()
+            << " samples (" << absl::FormatDuration(absl::Now() - start)
+            << ")\n";
+  train::FlowPolicyConfig c;
+  c.conv_channels = absl::GetFlag(FLAGS_conv_channels);
+  c.cond_dim = absl::GetFlag(FLAGS_cond_dim);
+  c.head_hidden = absl::GetFlag(FLAGS_head_hidden);
+  c.head_layers = absl::GetFlag(FLAGS_head_layers);
+  train::TrainOptions o;
+  o.epochs = absl::GetFlag(FLAGS_epochs);
+  o.batch_size = absl::GetFlag(FLAGS_batch);
+  o.learning_rate = absl::GetFlag(FLAGS_lr);
+  o.seed = absl::GetFlag(FLAGS_seed);
+  o.threads = absl::GetFlag(FLAGS_threads);
+  auto report = train::TrainFlowPolicy(c, demos.samples, o,
+                                       absl::GetFlag(FLAGS_out), std::cout);
+  if (!report.ok()) {
+    std::cerr << report.status() << "\n";
+    return 1;
+  }
+  std::cout << "wrote " << absl::GetFlag(FLAGS_out) << ": "
+            << report->parameters << " parameters, loss "
+            << report->first_epoch_loss << " -> " << report->last_epoch_loss
+            << " (" << absl::FormatDuration(absl::Now() - start) << ")\n";
+  return 0;
+}

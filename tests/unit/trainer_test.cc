@@ -1,0 +1,87 @@
+// The demo policy trainer on a tiny configuration: the loss falls, and the
+// saved file meets the model contract and serves through the TorchScript
+// backend, instruction words and all.
+#include "actioncache/train/flow_policy.h"
+
+#include <gtest/gtest.h>
+
+#include <sstream>
+
+#include "actioncache/engine/torchscript_backend.h"
+
+namespace actioncache::train {
+namespace {
+
+engine::Observation ToEngine(const sim::SimObservation& o) {
+  engine::Observation e;
+  for (const auto& [name, image] :
+       {std::pair<const char*, const sim::Image*>{"overhead", &o.overhead},
+        {"wrist", &o.wrist}}) {
+    e.tensors[name] = engine::HostTensor{
+        engine::DType::kUInt8,
+        {image->height, image->width, 3},
+        std::string(image->rgb.begin(), image->rgb.end())};
+  }
+  e.tensors["state"] = engine::HostTensor{
+      engine::DType::kFloat32, {sim::kNumJoints},
+      std::string(reinterpret_cast<const char*>(o.state.data()),
+                  o.state.size() * sizeof(float))};
+  e.instruction = o.instruction;
+  return e;
+}
+
+TEST(TrainerTest, TinyPolicyLearnsAndServes) {
+  sim::DemoOptions d;
+  d.layouts = 2;
+  d.every = 3;
+  sim::DemoSet demos = sim::CollectDemos(d);
+  ASSERT_EQ(demos.successes, demos.episodes);
+  ASSERT_GT(demos.samples.size(), 50u);
+  FlowPolicyConfig c;
+  c.conv_channels = 8;
+  c.cond_dim = 32;
+  c.head_hidden = 64;
+  c.head_layers = 2;
+  TrainOptions o;
+  o.epochs = 6;
+  o.batch_size = 16;
+  o.learning_rate = 3e-3;
+  o.log_every = 1000;
+  const std::string path = ::testing::TempDir() + "/tiny_policy.pt";
+  std::ostringstream log;
+  auto report = TrainFlowPolicy(c, demos.samples, o, path, log);
+  ASSERT_TRUE(report.ok()) << report.status();
+  EXPECT_LT(report->last_epoch_loss, 0.7 * report->first_epoch_loss)
+      << log.str();
+
+  auto model = engine::LoadTorchScriptModel({path, "cpu", 1});
+  ASSERT_TRUE(model.ok()) << model.status();
+  const engine::ModelInfo& info = (*model)->info();
+  EXPECT_EQ(info.action_horizon, 10);
+  EXPECT_EQ(info.action_dim, 6);
+  EXPECT_EQ(info.num_steps, 10);
+  EXPECT_EQ(info.observation_spec.size(), 3u);
+  EXPECT_EQ(info.key_source_dim, 2 * 8 * 8 * 8 + 32);
+  const engine::Observation obs = ToEngine(demos.samples[0].observation);
+  ASSERT_TRUE(engine::ValidateObservation(info, obs).ok());
+  const engine::Observation* batch[] = {&obs};
+  auto encoded = (*model)->Encode(batch);
+  ASSERT_TRUE(encoded.ok()) << encoded.status();
+  std::vector<float> x(60, 0.0f), v(60);
+  const int rows[] = {0};
+  const float tau[] = {0.5f};
+  EXPECT_TRUE((*model)->Velocity(**encoded, rows, x, tau, absl::MakeSpan(v)).ok());
+}
+
+TEST(TrainerTest, VocabularyHasEveryInstructionWord) {
+  sim::DemoOptions d;
+  d.layouts = 1;
+  d.every = 50;
+  const auto vocab = InstructionVocabulary(sim::CollectDemos(d).samples);
+  for (const char* w : {"press", "button", "block", "drawer", "close"}) {
+    EXPECT_NE(std::find(vocab.begin(), vocab.end(), w), vocab.end()) << w;
+  }
+}
+
+}  // namespace
+}  // namespace actioncache::train
