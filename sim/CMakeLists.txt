@@ -10,3 +10,6 @@ target_link_libraries(ac_sim PUBLIC ac_common absl::status absl::statusor
 if(ACTIONCACHE_WITH_TORCH)
   add_subdirectory(train)
 endif()
+if(ACTIONCACHE_BUILD_SERVICES)
+  add_subdirectory(fleet)
+endif()

@@ -50,3 +50,11 @@ if(ACTIONCACHE_WITH_TORCH)
     AC_POLICY_SERVER_BIN="$<TARGET_FILE:policy_server>"
     AC_PYTHON_POLICY="${AC_TEST_MODELS}/python_policy.pt")
 endif()
+
+if(ACTIONCACHE_WITH_TORCH)
+  ac_add_test(fleet_integration_test SOURCES fleet_integration_test.cc
+    LIBS ac_cache_service_process ac_fleet ac_trainer LABELS integration)
+  add_dependencies(fleet_integration_test policy_server)
+  target_compile_definitions(fleet_integration_test PRIVATE
+    AC_POLICY_SERVER_BIN="$<TARGET_FILE:policy_server>")
+endif()

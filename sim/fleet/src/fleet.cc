@@ -1,0 +1,172 @@
+#include "actioncache/fleet/fleet.h"
+
+#include <atomic>
+#include <cstring>
+#include <thread>
+
+#include "absl/strings/str_cat.h"
+#include "absl/synchronization/mutex.h"
+#include "actioncache/client/policy_client.h"
+#include "actioncache/common/splitmix64.h"
+#include "actioncache/sim/observation.h"
+#include "actioncache/sim/task.h"
+
+namespace actioncache::fleet {
+namespace {
+
+void AddImage(const char* name, const sim::Image& image, v1::Observation* o) {
+  v1::Tensor& t = (*o->mutable_tensors())[name];
+  t.set_dtype(v1::DTYPE_UINT8);
+  t.add_shape(image.height);
+  t.add_shape(image.width);
+  t.add_shape(3);
+  t.set_data(image.rgb.data(), image.rgb.size());
+}
+
+v1::Observation ToProto(const sim::SimObservation& s) {
+  v1::Observation o;
+  o.set_instruction(s.instruction);
+  AddImage("overhead", s.overhead, &o);
+  AddImage("wrist", s.wrist, &o);
+  v1::Tensor& state = (*o.mutable_tensors())["state"];
+  state.set_dtype(v1::DTYPE_FLOAT32);
+  state.add_shape(sim::kNumJoints);
+  state.set_data(s.state.data(), s.state.size() * sizeof(float));
+  return o;
+}
+
+std::vector<sim::Joints> Chunk(const v1::Tensor& actions) {
+  std::vector<float> v(actions.data().size() / sizeof(float));
+  std::memcpy(v.data(), actions.data().data(), actions.data().size());
+  std::vector<sim::Joints> out(v.size() / sim::kNumJoints);
+  for (size_t i = 0; i < out.size(); ++i) {
+    for (int j = 0; j < sim::kNumJoints; ++j) out[i][j] = v[i * 6 + j];
+  }
+  return out;
+}
+
+void Account(const v1::PredictResponse& r, EpisodeResult& e) {
+  ++e.predicts;
+  e.hits += r.cache().hit();
+  e.fallbacks += r.cache().fallback();
+  e.nfe += r.cache().nfe();
+  if (r.cache().hit()) e.hit_similarity_sum += r.cache().similarity();
+  e.encode_us += r.timing().encode_us();
+  e.projection_us += r.timing().key_projection_us();
+  e.lookup_us += r.timing().lookup_us();
+  e.head_us += r.timing().action_head_us();
+  e.total_us += r.timing().total_us();
+}
+
+absl::StatusOr<EpisodeResult> RunEpisode(client::PolicyClient& policy,
+                                         const FleetOptions& o,
+                                         const std::string& task_name,
+                                         uint64_t seed, const std::string& id,
+                                         const std::string& robot) {
+  std::unique_ptr<sim::Task> task = sim::MakeTask(task_name);
+  if (!task) return absl::InvalidArgumentError("unknown task " + task_name);
+  task->Reset(seed);
+  EpisodeResult e;
+  e.task = task_name;
+  e.seed = seed;
+  if (auto s = policy.StartEpisode(id, robot, task_name); !s.ok()) {
+    return s.status();
+  }
+  sim::StepResult step;
+  v1::PredictOptions options = o.predict;
+  while (!step.done) {
+    if (o.noise_seed) options.set_noise_seed(o.noise_seed + e.predicts);
+    absl::StatusOr<v1::PredictResponse> r =
+        policy.Predict(id, task->steps(), ToProto(sim::Observe(*task)), options);
+    if (!r.ok()) return r.status();
+    Account(*r, e);
+    const std::vector<sim::Joints> chunk = Chunk(r->actions());
+    for (int k = 0; k < o.execute_steps && k < (int)chunk.size() && !step.done;
+         ++k) {
+      step = task->Step(chunk[k]);
+    }
+  }
+  e.success = step.success;
+  e.reason = step.reason;
+  e.steps = task->steps();
+  auto end = policy.EndEpisode(id, robot, e.success
+                                              ? v1::EPISODE_OUTCOME_SUCCESS
+                                              : v1::EPISODE_OUTCOME_FAILURE);
+  if (!end.ok()) return end.status();
+  return e;
+}
+
+}  // namespace
+
+absl::StatusOr<std::vector<EpisodeResult>> RunFleet(const FleetOptions& o) {
+  std::atomic<int> next{0};
+  absl::Mutex mu;
+  std::vector<EpisodeResult> results(o.episodes);
+  absl::Status first_error;
+  std::vector<std::thread> robots;
+  for (int r = 0; r < o.robots; ++r) {
+    robots.emplace_back([&, r] {
+      client::PolicyClientOptions po;
+      po.channel.target = o.policy_target;
+      po.predict_timeout = absl::Seconds(30);
+      client::PolicyClient policy(po);
+      const std::string robot = absl::StrCat("robot-", r);
+      for (int i = next++; i < o.episodes; i = next++) {
+        const std::string& task = o.tasks[i % o.tasks.size()];
+        const std::string id = absl::StrCat(o.run_id, "-", i);
+        auto e = RunEpisode(policy, o, task, o.first_seed + i, id, robot);
+        absl::MutexLock lock(&mu);
+        if (e.ok()) {
+          results[i] = std::move(*e);
+        } else if (first_error.ok()) {
+          first_error = e.status();
+        }
+      }
+    });
+  }
+  for (auto& t : robots) t.join();
+  if (!first_error.ok()) return first_error;
+  return results;
+}
+
+FleetSummary Summarise(const std::vector<EpisodeResult>& episodes,
+                       const std::string& task) {
+  FleetSummary s;
+  for (const EpisodeResult& e : episodes) {
+    if (!task.empty() && e.task != task) continue;
+    ++s.episodes;
+    s.successes += e.success;
+    s.predicts += e.predicts;
+    s.hits += e.hits;
+    s.fallbacks += e.fallbacks;
+    s.nfe += e.nfe;
+    s.hit_similarity_sum += e.hit_similarity_sum;
+    s.encode_us += e.encode_us;
+    s.projection_us += e.projection_us;
+    s.lookup_us += e.lookup_us;
+    s.head_us += e.head_us;
+    s.total_us += e.total_us;
+  }
+  return s;
+}
+
+double FleetSummary::success_rate() const {
+  return episodes ? static_cast<double>(successes) / episodes : 0;
+}
+double FleetSummary::hit_rate() const {
+  return predicts ? static_cast<double>(hits) / predicts : 0;
+}
+double FleetSummary::mean_hit_similarity() const {
+  return hits ? hit_similarity_sum / hits : 0;
+}
+double FleetSummary::mean_nfe() const {
+  return predicts ? static_cast<double>(nfe) / predicts : 0;
+}
+double FleetSummary::mean_head_us() const {
+  return predicts ? static_cast<double>(head_us) / predicts : 0;
+}
+double FleetSummary::mean_total_us() const {
+  return predicts ? static_cast<double>(total_us) / predicts : 0;
+}
+
+}  // namespace actioncache::fleet

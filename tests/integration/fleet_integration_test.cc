@@ -1,0 +1,74 @@
+// The whole loop: a tiny demo policy trained here, policy_server and
+// cache_service as real binaries, and simulated robots running episodes
+// through them. Every episode must end in the cache (committed if it
+// succeeded, aborted if not), leaving nothing pending.
+#include <gtest/gtest.h>
+
+#include <sstream>
+
+#include "absl/strings/str_cat.h"
+#include "actioncache/fleet/fleet.h"
+#include "actioncache/train/flow_policy.h"
+#include "cache_service_process.h"
+
+namespace actioncache::testing {
+namespace {
+
+TEST(FleetIntegrationTest, EpisodesRunAndEndInTheCache) {
+  const std::string dir = MakeTempDir("fleet_it_");
+  sim::DemoOptions d;
+  d.layouts = 2;
+  d.every = 4;
+  train::FlowPolicyConfig c;
+  c.conv_channels = 8;
+  c.cond_dim = 32;
+  c.head_hidden = 64;
+  c.head_layers = 2;
+  train::TrainOptions o;
+  o.epochs = 2;
+  o.batch_size = 16;
+  std::ostringstream log;
+  const std::string model = dir + "/policy.pt";
+  ASSERT_TRUE(
+      train::TrainFlowPolicy(c, sim::CollectDemos(d).samples, o, model, log)
+          .ok());
+
+  CacheServiceProcess cache(dir);
+  ASSERT_TRUE(cache.Start().ok());
+  ServerProcess policy(AC_POLICY_SERVER_BIN, "actioncache.v1.PolicyService",
+                       dir, "policy_server",
+                       {absl::StrCat("--model=", model),
+                        absl::StrCat("--cache=", cache.target()),
+                        "--cache_namespace=fleet"});
+  ASSERT_TRUE(policy.Start().ok()) << policy.log_path();
+
+  fleet::FleetOptions f;
+  f.policy_target = policy.target();
+  f.robots = 2;
+  f.episodes = 6;
+  auto episodes = fleet::RunFleet(f);
+  ASSERT_TRUE(episodes.ok()) << episodes.status();
+  ASSERT_EQ(episodes->size(), 6u);
+  int successes = 0;
+  for (const auto& e : *episodes) {
+    EXPECT_GT(e.predicts, 0);
+    EXPECT_GT(e.steps, 0);
+    EXPECT_FALSE(e.reason.empty());
+    EXPECT_EQ(e.nfe, 10 * (e.predicts - e.hits) + e.hits);  // N_hit = 1
+    successes += e.success;
+  }
+  const fleet::FleetSummary all = fleet::Summarise(*episodes);
+  auto stats = cache.Client()->GetStats("fleet");
+  ASSERT_TRUE(stats.ok()) << stats.status();
+  // An episode whose every call hit staged nothing and has nothing to
+  // commit or abort; all others ended in the cache by their outcome.
+  EXPECT_LE(stats->commits, successes);
+  EXPECT_LE(stats->aborts, 6 - successes);
+  EXPECT_GT(stats->commits + stats->aborts, 0);
+  EXPECT_EQ(stats->pending_entries, 0);
+  EXPECT_EQ(stats->hits + stats->misses, all.predicts - all.fallbacks);
+  EXPECT_EQ(all.episodes, 6);
+}
+
+}  // namespace
+}  // namespace actioncache::testing
