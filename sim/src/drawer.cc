@@ -133,20 +133,13 @@ class DrawerTask final : public Task {
 
   // Square jaws on a square cube: aligned modulo a quarter turn.
   void TryGrasp(const ArmPose& pose) {
-    const Body& c = scene_.bodies[kCubeBody];
-    if (in_drawer_ || std::hypot(pose.tip.x - c.x, pose.tip.y - c.y) > 0.01 ||
-        pose.tip.z > c.height) {
-      return;
-    }
-    const double off = WrapAngle(4 * (pose.yaw - c.yaw)) / 4;
-    held_ = std::abs(off) < kAlignTolerance;
+    const GraspRule square{0.01, 0, 4, kAlignTolerance};
+    held_ = !in_drawer_ &&
+            GraspHolds(square, pose, scene_.bodies[kCubeBody]);
   }
 
   void Carry(const ArmPose& pose) {
-    Body& c = scene_.bodies[kCubeBody];
-    c.x = pose.tip.x;
-    c.y = pose.tip.y;
-    c.z = std::max(0.0, pose.tip.z - 0.01);
+    CarryWith(pose, 0.01, scene_.bodies[kCubeBody]);
   }
 
   void Release() {

@@ -120,21 +120,14 @@ class PickPlaceTask final : public Task {
   // The jaws close around a block whose centre is under the tip and whose
   // narrow axis (block yaw + 90 degrees, either way) they are aligned with.
   void TryGrasp(const ArmPose& pose) {
+    const GraspRule across{0.012, M_PI / 2, 2, kAlignTolerance};
     for (int i = 0; i < 3; ++i) {
-      const Body& b = scene_.bodies[2 + i];
-      if (std::hypot(pose.tip.x - b.x, pose.tip.y - b.y) > 0.012) continue;
-      if (pose.tip.z > b.height) continue;
-      const double off = WrapAngle(2 * (pose.yaw - b.yaw - M_PI / 2)) / 2;
-      if (std::abs(off) < kAlignTolerance) held_ = 2 + i;
-      return;
+      if (GraspHolds(across, pose, scene_.bodies[2 + i])) held_ = 2 + i;
     }
   }
 
   void Carry(const ArmPose& pose) {
-    Body& b = scene_.bodies[held_];
-    b.x = pose.tip.x;
-    b.y = pose.tip.y;
-    b.z = std::max(0.0, pose.tip.z - 0.012);
+    CarryWith(pose, 0.012, scene_.bodies[held_]);
   }
 
   StepResult Release() {

@@ -2,6 +2,7 @@
 // between the gripper's start and the target button. The expert passes
 // the post on its left (mode 0) or right (mode 1); the average of the two
 // runs into the post, so a policy that averages the modes fails.
+#include <algorithm>
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
@@ -146,6 +147,22 @@ double WrapAngle(double a) {
   while (a > M_PI) a -= 2 * M_PI;
   while (a <= -M_PI) a += 2 * M_PI;
   return a;
+}
+
+bool GraspHolds(const GraspRule& rule, const ArmPose& pose, const Body& b) {
+  if (std::hypot(pose.tip.x - b.x, pose.tip.y - b.y) > rule.reach ||
+      pose.tip.z > b.z + b.height) {
+    return false;
+  }
+  const double n = rule.symmetry;
+  const double off = WrapAngle(n * (pose.yaw - b.yaw - rule.axis)) / n;
+  return std::abs(off) < rule.tolerance;
+}
+
+void CarryWith(const ArmPose& pose, double below, Body& body) {
+  body.x = pose.tip.x;
+  body.y = pose.tip.y;
+  body.z = std::max(0.0, pose.tip.z - below);
 }
 
 std::unique_ptr<Task> NewPressButtonTask() {

@@ -16,6 +16,21 @@ std::unique_ptr<Task> NewDrawerTask();
 // Angle wrapped to (-pi, pi].
 double WrapAngle(double a);
 
+// Grasping, shared by the tasks that pick things up.
+struct GraspRule {
+  double reach = 0.012;        // tip to body centre, horizontally
+  double axis = 0;             // grasp yaw that holds, relative to body yaw
+  int symmetry = 2;            // equivalent axes per turn (2 bar, 4 square)
+  double tolerance = 0.3;      // rad
+};
+
+// Whether jaws closing at `pose` hold `body`: the tip over its centre,
+// below its top, and the grasp yaw on one of its grasp axes.
+bool GraspHolds(const GraspRule& rule, const ArmPose& pose, const Body& body);
+
+// A held body follows the tip, hanging `below` it (never under the table).
+void CarryWith(const ArmPose& pose, double below, Body& body);
+
 // Uniform double in [lo, hi).
 inline double UniformIn(SplitMix64& rng, double lo, double hi) {
   return lo + (hi - lo) * static_cast<double>(rng.Next() >> 11) * 0x1.0p-53;
