@@ -40,6 +40,9 @@ ABSL_FLAG(std::string, n_hit_levels, "1",
           "comma-separated N_hit values the cache stores chunks for");
 ABSL_FLAG(int64_t, capacity, 3000, "cache capacity C (new namespaces)");
 ABSL_FLAG(std::string, policy, "lru", "replacement policy of new namespaces");
+ABSL_FLAG(int32_t, num_steps, 0,
+          "denoising steps N of a full generation; 0 = the model's (set 1 "
+          "for the base NFE 1 baseline)");
 ABSL_FLAG(int32_t, max_batch, 32, "largest Predict batch");
 ABSL_FLAG(int64_t, max_queue_delay_us, 2000,
           "how long the first request of a batch waits for others");
@@ -59,6 +62,7 @@ namespace engine = actioncache::engine;
 absl::StatusOr<engine::EngineOptions> EngineOptionsFromFlags() {
   engine::EngineOptions o;
   o.max_batch = absl::GetFlag(FLAGS_max_batch);
+  o.num_steps = absl::GetFlag(FLAGS_num_steps);
   o.max_queue_delay = absl::Microseconds(absl::GetFlag(FLAGS_max_queue_delay_us));
   o.max_queue = absl::GetFlag(FLAGS_max_queue);
   o.cache_namespace = absl::GetFlag(FLAGS_cache_namespace);

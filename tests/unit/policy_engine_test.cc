@@ -210,6 +210,24 @@ TEST_F(PolicyEngineTest, NHitZeroReturnsTheCachedFinalChunk) {
   EXPECT_EQ(hit->actions, miss->actions);
 }
 
+TEST_F(PolicyEngineTest, FewerStepsRunTheBaseNfeBaseline) {
+  EngineOptions o;
+  o.num_steps = 1;
+  auto engine = Engine(o);
+  EXPECT_EQ(engine->num_steps(), 1);
+  PredictInput in = Input("ep", {1, 2, 3, 4});
+  in.options.bypass_cache = true;
+  auto r = engine->PredictSync(std::move(in));
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ(r->cache.nfe, 1);
+  PredictInput again = Input("ep", {1, 2, 3, 4});
+  again.options.bypass_cache = true;
+  auto ten = Engine()->PredictSync(std::move(again));
+  ASSERT_TRUE(ten.ok());
+  EXPECT_EQ(ten->cache.nfe, 10);
+  EXPECT_NE(ten->actions, r->actions);
+}
+
 TEST_F(PolicyEngineTest, BypassAndReadOnlyNeverStage) {
   auto engine = Engine();
   PredictInput bypass = Input("ep-1", {1, 1, 1, 1});

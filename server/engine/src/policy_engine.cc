@@ -56,13 +56,15 @@ class PolicyEngineImpl final : public PolicyEngine {
                    std::string fingerprint)
       : options_(o),
         model_(*model),
+        num_steps_(o.num_steps > 0 ? o.num_steps : model->info().num_steps),
         projection_(std::move(proj)),
         fingerprint_(std::move(fingerprint)),
         queue_(std::max(1, o.max_batch), o.max_queue_delay,
                std::max(1, o.max_queue)) {
     if (cache) {
-      binding_ = std::make_unique<CacheBinding>(o, model_.info(), fingerprint_,
-                                                cache);
+      ModelInfo info = model_.info();
+      info.num_steps = num_steps_;
+      binding_ = std::make_unique<CacheBinding>(o, info, fingerprint_, cache);
     }
     stager_ = std::make_unique<ThreadPool>(1);
     worker_ = std::thread([this] { Work(); });
@@ -94,6 +96,7 @@ class PolicyEngineImpl final : public PolicyEngine {
   }
 
   const std::string& fingerprint() const override { return fingerprint_; }
+  int num_steps() const override { return num_steps_; }
   const EngineOptions& options() const override { return options_; }
   EngineStats stats() const override {
     absl::MutexLock lock(&stats_mu_);
@@ -130,6 +133,7 @@ class PolicyEngineImpl final : public PolicyEngine {
 
   const EngineOptions options_;
   ModelBackend& model_;
+  const int num_steps_;
   const std::unique_ptr<KeyProjection> projection_;
   const std::string fingerprint_;
   std::unique_ptr<CacheBinding> binding_;
@@ -260,9 +264,8 @@ std::vector<RowPlan> PolicyEngineImpl::PlanCache(std::vector<Pending>& batch,
 std::vector<SampleRequest> PolicyEngineImpl::SampleRequests(
     const std::vector<Pending>& batch, const std::vector<RowPlan>& plans,
     bool fallback) {
-  const ModelInfo& info = model_.info();
-  const int n = info.num_steps;
-  const size_t chunk = info.chunk_size();
+  const int n = num_steps_;
+  const size_t chunk = model_.info().chunk_size();
   std::vector<SampleRequest> reqs(batch.size());
   for (size_t i = 0; i < batch.size(); ++i) {
     const Pending& p = batch[i];
@@ -303,7 +306,7 @@ void PolicyEngineImpl::RunBatch(std::vector<Pending>& batch) {
     if (plans[i].error.ok()) continue;
     batch[i].done(plans[i].error);
     answered[i] = true;
-    reqs[i].start_step = model_.info().num_steps;  // nothing to compute
+    reqs[i].start_step = num_steps_;  // nothing to compute
     reqs[i].capture_steps.clear();
   }
   // Count the stagings now, before any answer goes out, so a caller that
@@ -339,7 +342,7 @@ void PolicyEngineImpl::RunBatch(std::vector<Pending>& batch) {
     p.done(std::move(out));
   };
   absl::StatusOr<std::vector<SampleResult>> results =
-      SampleBatch(velocity, info.time_convention, info.num_steps,
+      SampleBatch(velocity, info.time_convention, num_steps_,
                   info.chunk_size(), reqs, on_done);
   if (!results.ok()) {
     for (size_t i = 0; i < batch.size(); ++i) {
@@ -401,12 +404,13 @@ absl::StatusOr<PredictOutput> PolicyEngine::PredictSync(PredictInput input) {
 absl::StatusOr<std::unique_ptr<PolicyEngine>> PolicyEngine::Create(
     const EngineOptions& options, ModelBackend* model, cache::Cache* cache) {
   const ModelInfo& info = model->info();
+  const int n = options.num_steps > 0 ? options.num_steps : info.num_steps;
   ProjectionParams params{info.key_source_dim, options.key_dim,
                           options.density, options.projection_seed};
   ASSIGN_OR_RETURN(std::unique_ptr<KeyProjection> projection,
                    KeyProjection::Create(params));
   for (int n_hit : options.n_hit_levels) {
-    if (n_hit < 0 || n_hit > info.num_steps) {
+    if (n_hit < 0 || n_hit > n) {
       return absl::InvalidArgumentError(
           absl::StrCat("n_hit level ", n_hit, " outside [0, N]"));
     }

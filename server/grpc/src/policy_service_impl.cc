@@ -186,7 +186,7 @@ grpc::ServerUnaryReactor* PolicyServiceImpl::GetPolicyInfo(
   resp->set_model_name(model_.model_name);
   resp->set_action_horizon(model_.action_horizon);
   resp->set_action_dim(model_.action_dim);
-  resp->set_num_steps(model_.num_steps);
+  resp->set_num_steps(engine_->num_steps());
   resp->set_time_convention(
       std::string(engine::TimeConventionName(model_.time_convention)));
   for (const engine::TensorSpec& spec : model_.observation_spec) {

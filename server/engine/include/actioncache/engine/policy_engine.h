@@ -52,6 +52,9 @@ struct EngineOptions {
   std::vector<int> n_hit_levels = {1};
   int64_t capacity = 3000;
   cache::PolicyKind policy = cache::PolicyKind::kLru;
+  // Denoising steps of a full generation; 0 uses the model's N. Fewer
+  // steps is the "base NFE" baseline of the paper (e.g. 1).
+  int num_steps = 0;
 };
 
 struct PredictOptions {
@@ -121,6 +124,8 @@ class PolicyEngine {
   virtual void EpisodeEnded(const std::string& episode_id) = 0;
 
   virtual const std::string& fingerprint() const = 0;
+  // N in force: EngineOptions::num_steps, or the model's.
+  virtual int num_steps() const = 0;
   virtual const EngineOptions& options() const = 0;
   virtual EngineStats stats() const = 0;
   // Blocks until every queued staging write has been sent.
