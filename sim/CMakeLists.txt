@@ -13,3 +13,5 @@ endif()
 if(ACTIONCACHE_BUILD_SERVICES)
   add_subdirectory(fleet)
 endif()
+
+add_subdirectory(eval)
