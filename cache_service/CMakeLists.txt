@@ -1,5 +1,6 @@
 # ac_cache: the cache library (namespaces, exact top-1 index, replacement
-# policies, pending buffers, durable SQLite store). Embeddable: no gRPC.
+# policies, pending buffers, durable SQLite store, query traces).
+# Embeddable: no gRPC.
 add_library(ac_cache
   src/types.cc
   src/ordered_policy.cc
@@ -15,7 +16,10 @@ add_library(ac_cache
   src/checkpoint_codec.cc
   src/namespace_state.cc
   src/namespace_decide.cc
-  src/cache_impl.cc)
+  src/cache_impl.cc
+  src/trace_writer.cc
+  src/trace_reader.cc
+  src/tracing_cache.cc)
 target_include_directories(ac_cache
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -8,6 +8,7 @@
 #include "actioncache/common/program_flags.h"
 #include "absl/synchronization/notification.h"
 #include "actioncache/cache/cache.h"
+#include "actioncache/cache/trace.h"
 #include "actioncache/cache_grpc/cache_service_impl.h"
 #include "actioncache/rpc/server_runner.h"
 
@@ -40,6 +41,9 @@ ABSL_FLAG(int32_t, max_batch_keys, 4096, "most keys in one LookupBatch");
 ABSL_FLAG(int64_t, drain_grace_ms, 5000,
           "on SIGTERM, how long in-flight calls may take before cancellation; "
           "idle client connections are closed at this deadline too");
+ABSL_FLAG(std::string, trace_out, "",
+          "if set, record every lookup, commit and abort to this trace file "
+          "(replaced at start-up) for offline replay with trace_replay");
 ABSL_FLAG(std::string, log_level, "info",
           "trace, debug, info, warn, error or off");
 
@@ -57,6 +61,24 @@ CacheOptions CacheOptionsFromFlags() {
   o.max_pending_entries = absl::GetFlag(FLAGS_max_pending_entries);
   o.outcome_retention = absl::Seconds(absl::GetFlag(FLAGS_outcome_retention_s));
   return o;
+}
+
+// The store, wrapped in a trace recorder when --trace_out is set. The
+// trace file is opened first so a bad path fails before a long recovery.
+absl::StatusOr<std::unique_ptr<LocalCache>> OpenCache() {
+  std::shared_ptr<actioncache::cache::TraceWriter> writer;
+  if (const std::string path = absl::GetFlag(FLAGS_trace_out); !path.empty()) {
+    actioncache::cache::TraceWriterOptions trace_options;
+    trace_options.path = path;
+    auto opened = actioncache::cache::TraceWriter::Open(trace_options);
+    if (!opened.ok()) return opened.status();
+    writer = *std::move(opened);
+    spdlog::info("recording query traffic to {}", path);
+  }
+  auto cache = actioncache::cache::OpenLocalCache(CacheOptionsFromFlags());
+  if (!cache.ok() || writer == nullptr) return cache;
+  return actioncache::cache::NewTracingCache(*std::move(cache),
+                                             std::move(writer));
 }
 
 // Expires pending buffers every second and checkpoints policy metadata,
@@ -102,9 +124,9 @@ int Serve() {
                absl::GetFlag(FLAGS_db_path));
 
   const absl::Time start = absl::Now();
-  auto cache = actioncache::cache::OpenLocalCache(CacheOptionsFromFlags());
+  auto cache = OpenCache();
   if (!cache.ok()) {
-    spdlog::critical("recovery failed: {}", cache.status().ToString());
+    spdlog::critical("start-up failed: {}", cache.status().ToString());
     return 1;
   }
   service.SetCache(cache->get());

@@ -1,6 +1,8 @@
 # ac_client: C++ clients of the project's services (RemoteCache implements
-# cache::Cache over gRPC) and the actioncache_cli tool.
-add_library(ac_client src/channel.cc src/remote_cache.cc src/policy_client.cc)
+# cache::Cache over gRPC), a launcher for local server processes, and the
+# actioncache_cli tool.
+add_library(ac_client src/channel.cc src/remote_cache.cc src/policy_client.cc
+  src/server_process.cc)
 target_include_directories(ac_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ac_client PUBLIC ac_cache ac_cache_grpc ac_proto ac_rpc ac_common)
 

@@ -1,62 +1,26 @@
 #!/usr/bin/env bash
-# The main job: installs dependencies, builds, starts cache_service on
-# 127.0.0.1, runs a scripted fleet session against it over gRPC (lookups,
-# staging, commit on success, abort on failure), restarts the service to
-# show that committed entries survive, then serves a TorchScript flow
-# policy with policy_server on that cache and runs two episodes through
-# it, printing each call's cache decision and timing breakdown.
+# The main job: installs dependencies, builds, takes the committed demo
+# policy (models/demo_policy.pt; trained here if missing), then runs the
+# evaluation end to end through the real services: cache_service and
+# policy_servers on 127.0.0.1, a fleet of K = 8 simulated SO-101 robots,
+# prefill with T_hit = 1, every condition over several noise seeds, the
+# offline replacement-policy replay of the recorded traffic. Writes the
+# reports (Markdown, CSV, PNG) to reports/ and prints Table 1.
+# Extra arguments go to evaluate (e.g. --noise_seeds=5).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install_deps.sh >/dev/null
-scripts/build.sh cache_service actioncache_cli policy_server bench_policy
+scripts/build.sh evaluate train_policy cache_service policy_server
 BUILD_DIR=${BUILD_DIR:-build}
-BIN=$BUILD_DIR/cache_service/cache_service
-CLI=$BUILD_DIR/client/actioncache_cli
-WORK=$BUILD_DIR/demo
-rm -rf "$WORK" && mkdir -p "$WORK"
-
-PID=""
-start_service() {
-  rm -f "$WORK/port"
-  "$BIN" --listen=127.0.0.1:0 --port_file="$WORK/port" \
-    --db_path="$WORK/cache.db" >>"$WORK/cache_service.log" 2>&1 &
-  PID=$!
-  for _ in $(seq 100); do [ -s "$WORK/port" ] && break; sleep 0.1; done
-  TARGET=127.0.0.1:$(cat "$WORK/port")
-  "$CLI" --target="$TARGET" health >/dev/null
-}
-stop_service() { kill -TERM "$PID" && wait "$PID"; }
-trap '[ -n "$PID" ] && kill "$PID" 2>/dev/null || true' EXIT
-
-start_service
-echo "== cache_service on $TARGET (database $WORK/cache.db)"
-echo "== scripted fleet session: 3 tasks x 6 layouts, 80% of episodes succeed"
-"$CLI" --target="$TARGET" session --session_episodes=80
-echo
-echo "== restart (SIGTERM, then recovery from SQLite)"
-stop_service
-start_service
-"$CLI" --target="$TARGET" stats session
-
-echo
-echo "== policy_server: a TorchScript flow policy (H=50, A=6, N=10) using this cache"
-"$BUILD_DIR/server/policy_server" --model="$BUILD_DIR/bench/bench_policy.pt" \
-  --cache="$TARGET" --cache_namespace=demo --listen=127.0.0.1:0 \
-  --port_file="$WORK/policy_port" >>"$WORK/policy_server.log" 2>&1 &
-PPID_=$!
-for _ in $(seq 300); do [ -s "$WORK/policy_port" ] && break; sleep 0.1; done
-P="--policy_target=127.0.0.1:$(cat "$WORK/policy_port")"
-"$CLI" $P policy-info
-echo "-- two episodes over the same scenes: episode 1 misses and succeeds, so"
-echo "   its chunks are committed and episode 2 hits, running 1 of 10 steps"
-for ep in 1 2; do
-  echo "-- episode $ep"
-  "$CLI" $P start-episode "demo-$ep" arm-1 demo >/dev/null
-  for step in 0 1 2; do "$CLI" $P --seed=$step predict "demo-$ep" $step; done
-  "$CLI" $P end-episode "demo-$ep" arm-1 success
-done
-kill -TERM "$PPID_" && wait "$PPID_"
-stop_service
-PID=""
-echo "== done; logs in $WORK"
-
+MODEL=${MODEL:-models/demo_policy.pt}
+OUT=${OUT:-reports}
+if [ ! -f "$MODEL" ]; then
+  echo "== $MODEL is missing: training it (models/README.md; about 15 minutes)"
+  scripts/train_demo_policy.sh "$MODEL"
+fi
+mkdir -p "$BUILD_DIR/demo"
+INPUTS=$BUILD_DIR/demo/demo_policy_input_keys.pt
+"$BUILD_DIR/sim/train/train_policy" --rekey_from="$MODEL" --inputs_key_out="$INPUTS"
+echo "== evaluating $MODEL (reports in $OUT/, server logs in $OUT/work/)"
+"$BUILD_DIR/sim/experiment/evaluate" --bin_dir="$BUILD_DIR" --model="$MODEL" \
+  --inputs_model="$INPUTS" --out_dir="$OUT" "$@"

@@ -15,3 +15,7 @@ if(ACTIONCACHE_BUILD_SERVICES)
 endif()
 
 add_subdirectory(eval)
+add_subdirectory(report)
+if(ACTIONCACHE_BUILD_SERVICES AND ACTIONCACHE_WITH_TORCH)
+  add_subdirectory(experiment)
+endif()

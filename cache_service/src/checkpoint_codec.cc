@@ -2,6 +2,8 @@
 
 #include <cstring>
 
+#include "put_bytes.h"
+
 namespace actioncache::cache {
 namespace {
 
@@ -10,15 +12,6 @@ constexpr uint32_t kVersion = 1;
 constexpr size_t kHeader = 4 + 4 + 8 + 8 + 8 + 8;
 constexpr size_t kRecord = 4 * 8;
 
-static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__,
-              "checkpoint codec assumes a little-endian host");
-
-template <typename T>
-void Put(std::string& out, T v) {
-  char buf[sizeof(T)];
-  std::memcpy(buf, &v, sizeof(T));
-  out.append(buf, sizeof(T));
-}
 
 template <typename T>
 T Get(const char*& p) {

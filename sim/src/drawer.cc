@@ -123,7 +123,6 @@ class DrawerTask final : public Task {
   }
 
   StepResult Collisions(const ArmPose& pose) const {
-    if (pose.tip.z < -0.002) return {true, false, "hit the table"};
     if (pose.tip.z < kCabinetHeight &&
         Covers(scene_.bodies[kCabinet], pose.tip.x, pose.tip.y, 0.002)) {
       return {true, false, "hit the cabinet"};
@@ -133,7 +132,7 @@ class DrawerTask final : public Task {
 
   // Square jaws on a square cube: aligned modulo a quarter turn.
   void TryGrasp(const ArmPose& pose) {
-    const GraspRule square{0.01, 0, 4, kAlignTolerance};
+    const GraspRule square{0.02, 0, 4, kAlignTolerance};
     held_ = !in_drawer_ &&
             GraspHolds(square, pose, scene_.bodies[kCubeBody]);
   }

@@ -46,7 +46,6 @@ class PickPlaceTask final : public Task {
     scene_.joints = MoveToward(scene_.joints, targets);
     const ArmPose pose = ForwardKinematics(scene_.joints);
     const bool closed = scene_.joints[kGripper] < 0.3;
-    if (pose.tip.z < -0.002) return {true, false, "hit the table"};
     if (closed && !was_closed && held_ < 0) TryGrasp(pose);
     if (held_ >= 0) Carry(pose);
     if (!closed && held_ >= 0) {
@@ -120,7 +119,7 @@ class PickPlaceTask final : public Task {
   // The jaws close around a block whose centre is under the tip and whose
   // narrow axis (block yaw + 90 degrees, either way) they are aligned with.
   void TryGrasp(const ArmPose& pose) {
-    const GraspRule across{0.012, M_PI / 2, 2, kAlignTolerance};
+    const GraspRule across{0.02, M_PI / 2, 2, kAlignTolerance};
     for (int i = 0; i < 3; ++i) {
       if (GraspHolds(across, pose, scene_.bodies[2 + i])) held_ = 2 + i;
     }

@@ -14,7 +14,7 @@ namespace {
 constexpr double kButtonRadius = 0.015, kButtonHeight = 0.008;
 constexpr double kPressDepth = 0.012;     // tip below this height presses
 constexpr double kPostHeight = 0.10, kPostWidth = 0.07, kPostDepth = 0.016;
-constexpr double kPass = 0.07;            // sideways clearance of the post
+constexpr double kPass = 0.09;            // sideways clearance of the post
 constexpr double kCruise = 0.06;          // height while travelling
 
 const Rgb kColors[3] = {{200, 30, 30}, {30, 170, 40}, {40, 60, 210}};
@@ -113,7 +113,6 @@ class PressButtonTask final : public Task {
         return {true, false, "hit the post"};
       }
     }
-    if (pose.tip.z < -0.002) return {true, false, "hit the table"};
     if (pose.tip.z > kPressDepth) return {};
     for (int i = 0; i < 3; ++i) {
       if (!Covers(scene_.bodies[i], pose.tip.x, pose.tip.y, 0.004)) continue;

@@ -6,13 +6,35 @@
 
 namespace actioncache::sim {
 
+namespace {
+
+Joints Partial(const Joints& from, const Joints& to, double f) {
+  Joints q = from;
+  for (int j = 0; j < kNumJoints; ++j) q[j] += f * (to[j] - from[j]);
+  return q;
+}
+
+// The table stops the arm: the largest part of the move from `from` to
+// `to` that keeps the tip on or above the table (bisection, ~1 mm).
+Joints StopAtTable(const Joints& from, const Joints& to) {
+  if (ForwardKinematics(to).tip.z >= 0) return to;
+  double lo = 0, hi = 1;
+  for (int i = 0; i < 10; ++i) {
+    const double mid = (lo + hi) / 2;
+    (ForwardKinematics(Partial(from, to, mid)).tip.z >= 0 ? lo : hi) = mid;
+  }
+  return Partial(from, to, lo);
+}
+
+}  // namespace
+
 Joints MoveToward(const Joints& current, const Joints& targets) {
   const Joints goal = Clamp(targets);
   Joints next = current;
   for (int j = 0; j < kNumJoints; ++j) {
     next[j] += std::clamp(goal[j] - current[j], -kMaxJointStep, kMaxJointStep);
   }
-  return next;
+  return StopAtTable(current, next);
 }
 
 std::unique_ptr<Task> MakeTask(const std::string& name) {

@@ -18,7 +18,7 @@ double WrapAngle(double a);
 
 // Grasping, shared by the tasks that pick things up.
 struct GraspRule {
-  double reach = 0.012;        // tip to body centre, horizontally
+  double reach = 0.02;         // tip to body centre, horizontally
   double axis = 0;             // grasp yaw that holds, relative to body yaw
   int symmetry = 2;            // equivalent axes per turn (2 bar, 4 square)
   double tolerance = 0.3;      // rad

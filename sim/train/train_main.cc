@@ -16,11 +16,22 @@ ABSL_FLAG(std::string, tasks, "press_button,pick_place,drawer",
 ABSL_FLAG(int32_t, layouts, 200, "training layouts per task (seeds from 0)");
 ABSL_FLAG(uint64_t, first_seed, 0, "first layout seed");
 ABSL_FLAG(int32_t, every, 1, "keep one demo step in this many");
+ABSL_FLAG(double, perturb_probability, 0.04,
+          "chance per demo step of pushing the expert off its plan (0: none)");
+ABSL_FLAG(double, perturb_scale, 0.04, "size of a push, rad per joint");
 ABSL_FLAG(int32_t, epochs, 20, "training epochs");
 ABSL_FLAG(int32_t, batch, 64, "batch size");
 ABSL_FLAG(double, lr, 1e-3, "Adam learning rate");
 ABSL_FLAG(uint64_t, seed, 0, "training seed");
 ABSL_FLAG(int32_t, threads, 2, "LibTorch threads");
+ABSL_FLAG(double, ema_decay, 0.999, "decay of the saved weight average");
+ABSL_FLAG(int32_t, noise_samples, 2, "noise draws per observation and step");
+ABSL_FLAG(std::string, rekey_from, "",
+          "no training: write --inputs_key_out from this trained policy");
+ABSL_FLAG(bool, save_every_epoch, true,
+          "rewrite --out after every epoch (a usable policy while training)");
+ABSL_FLAG(std::string, inputs_key_out, "",
+          "also save the weights with keys from the encoder's inputs here");
 ABSL_FLAG(int32_t, conv_channels, 32, "encoder conv channels");
 ABSL_FLAG(int32_t, cond_dim, 256, "condition size");
 ABSL_FLAG(int32_t, head_hidden, 1024, "action head width");
@@ -33,17 +44,25 @@ int main(int argc, char** argv) {
       "demonstrations.\nUsage: train_policy --out=demo_policy.pt");
   namespace sim = actioncache::sim;
   namespace train = actioncache::train;
+  if (!absl::GetFlag(FLAGS_rekey_from).empty()) {
+    const absl::Status s = train::SaveWithInputKeys(
+        absl::GetFlag(FLAGS_rekey_from), absl::GetFlag(FLAGS_inputs_key_out));
+    if (!s.ok()) std::cerr << s << "\n";
+    return s.ok() ? 0 : 1;
+  }
   sim::DemoOptions d;
   d.tasks = absl::StrSplit(absl::GetFlag(FLAGS_tasks), ',');
   d.layouts = absl::GetFlag(FLAGS_layouts);
   d.first_seed = absl::GetFlag(FLAGS_first_seed);
   d.every = absl::GetFlag(FLAGS_every);
+  d.perturb_probability = absl::GetFlag(FLAGS_perturb_probability);
+  d.perturb_scale = absl::GetFlag(FLAGS_perturb_scale);
   const absl::Time start = absl::Now();
   sim::DemoSet demos = sim::CollectDemos(d);
   std::cout << "demonstrations: " << demos.successes << "/" << demos.episodes
             << " expert episodes succeeded, " << demos.samples.size()
-            << " samples (" << absl::FormatDuration(absl::Now() - start)
-            << ")\n";
+            << " samples, " << demos.perturbations << " pushes ("
+            << absl::FormatDuration(absl::Now() - start) << ")" << std::endl;
   train::FlowPolicyConfig c;
   c.conv_channels = absl::GetFlag(FLAGS_conv_channels);
   c.cond_dim = absl::GetFlag(FLAGS_cond_dim);
@@ -55,6 +74,10 @@ int main(int argc, char** argv) {
   o.learning_rate = absl::GetFlag(FLAGS_lr);
   o.seed = absl::GetFlag(FLAGS_seed);
   o.threads = absl::GetFlag(FLAGS_threads);
+  o.ema_decay = absl::GetFlag(FLAGS_ema_decay);
+  o.noise_samples = absl::GetFlag(FLAGS_noise_samples);
+  o.save_every_epoch = absl::GetFlag(FLAGS_save_every_epoch);
+  o.inputs_key_out = absl::GetFlag(FLAGS_inputs_key_out);
   auto report = train::TrainFlowPolicy(c, demos.samples, o,
                                        absl::GetFlag(FLAGS_out), std::cout);
   if (!report.ok()) {

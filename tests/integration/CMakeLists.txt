@@ -1,5 +1,5 @@
 # Integration tests: the real binaries on 127.0.0.1, driven over gRPC.
-add_library(ac_cache_service_process cache_service_process.cc server_process.cc)
+add_library(ac_cache_service_process cache_service_process.cc)
 target_link_libraries(ac_cache_service_process PUBLIC ac_client ac_test_support)
 target_compile_definitions(ac_cache_service_process PRIVATE
   AC_CACHE_SERVICE_BIN="$<TARGET_FILE:cache_service>")
@@ -57,4 +57,12 @@ if(ACTIONCACHE_WITH_TORCH)
   add_dependencies(fleet_integration_test policy_server)
   target_compile_definitions(fleet_integration_test PRIVATE
     AC_POLICY_SERVER_BIN="$<TARGET_FILE:policy_server>")
+endif()
+
+if(TARGET evaluate)
+  ac_add_test(experiment_integration_test SOURCES experiment_integration_test.cc
+    LIBS ac_experiment ac_trainer ac_test_support LABELS integration)
+  add_dependencies(experiment_integration_test cache_service policy_server)
+  target_compile_definitions(experiment_integration_test PRIVATE
+    AC_BUILD_DIR="${CMAKE_BINARY_DIR}")
 endif()

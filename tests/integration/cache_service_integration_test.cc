@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "absl/strings/str_cat.h"
+#include "actioncache/cache/trace.h"
 #include "actioncache/client/channel.h"
 #include "actioncache/common/splitmix64.h"
 #include "actioncache/rpc/tensor_codec.h"
@@ -252,6 +253,38 @@ TEST_F(CacheServiceIntegrationTest, LookupBatchAnswersInOrder) {
   EXPECT_EQ((*r)[0].value, b.value);
   EXPECT_FALSE((*r)[1].hit);
   EXPECT_EQ((*r)[2].value, a.value);
+}
+
+class TracingServiceTest : public CacheServiceIntegrationTest {
+ protected:
+  void SetUp() override {
+    trace_path_ = MakeTempDir("cache_service_trace_") + "/cache.trace";
+    StartService({"--trace_out=" + trace_path_});
+  }
+  std::string trace_path_;
+};
+
+TEST_F(TracingServiceTest, TraceHoldsTheTrafficAfterSigterm) {
+  cache::StagedEntry e = Entry(rng_, 0);
+  ASSERT_FALSE(cache_->Lookup(kNs, kFp, e.key, {})->hit);
+  ASSERT_TRUE(cache_->Stage(kNs, kFp, "ep-t", {e}).ok());
+  ASSERT_TRUE(cache_->Commit(kNs, "ep-t", "").ok());
+  ASSERT_TRUE(cache_->Lookup(kNs, kFp, e.key, {})->hit);
+  auto code = service_->Stop(SIGTERM);
+  ASSERT_TRUE(code.ok());
+  EXPECT_EQ(*code, 0);
+  auto records = cache::ReadTrace(trace_path_);
+  ASSERT_TRUE(records.ok()) << records.status();
+  ASSERT_EQ(records->size(), 3u);
+  EXPECT_EQ((*records)[0].kind, cache::TraceRecordKind::kLookup);
+  EXPECT_FALSE((*records)[0].hit);
+  EXPECT_EQ((*records)[0].key, e.key);
+  EXPECT_EQ((*records)[1].kind, cache::TraceRecordKind::kCommit);
+  EXPECT_EQ((*records)[1].ns, kNs);
+  EXPECT_EQ((*records)[1].episode_id, "ep-t");
+  EXPECT_EQ((*records)[1].keys, std::vector<std::vector<float>>{e.key});
+  EXPECT_TRUE((*records)[2].hit);
+  EXPECT_EQ((*records)[2].sequence, 3u);
 }
 
 TEST(CacheServicePortTest, SecondServerOnTheSamePortFailsToStart) {

@@ -21,7 +21,7 @@ TEST(FleetIntegrationTest, EpisodesRunAndEndInTheCache) {
   d.every = 4;
   train::FlowPolicyConfig c;
   c.conv_channels = 8;
-  c.cond_dim = 32;
+  c.cond_dim = 256;  // key_source D = 304: p * D / 2 >= 1 at p = 0.01
   c.head_hidden = 64;
   c.head_layers = 2;
   train::TrainOptions o;

@@ -24,3 +24,7 @@ if(ACTIONCACHE_WITH_TORCH)
   ac_add_test(trainer_test SOURCES trainer_test.cc LIBS ac_trainer ac_engine_torch)
 endif()
 ac_add_test(trace_replay_test SOURCES trace_replay_test.cc LIBS ac_eval)
+ac_add_test(trace_test SOURCES trace_test.cc LIBS ac_eval)
+# The test reads the PNG files back with zlib itself.
+find_package(ZLIB REQUIRED)
+ac_add_test(report_test SOURCES report_test.cc LIBS ac_report ZLIB::ZLIB)

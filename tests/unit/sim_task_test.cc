@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include "actioncache/sim/demos.h"
 #include "actioncache/sim/expert.h"
 #include "actioncache/sim/observation.h"
 #include "actioncache/sim/so101.h"
@@ -49,6 +50,17 @@ TEST(So101Test, JointsMoveAtBoundedSpeedWithinLimits) {
     q = next;
   }
   EXPECT_DOUBLE_EQ(q[kPan], JointLimits()[kPan].hi);
+}
+
+TEST(So101Test, TableStopsTheTip) {
+  std::optional<Joints> below = InverseKinematicsDown({0.25, 0.0, -0.04}, 0, 0);
+  ASSERT_TRUE(below.has_value());
+  Joints q = HomeJoints();
+  for (int i = 0; i < 100; ++i) {
+    q = MoveToward(q, *below);
+    ASSERT_GE(ForwardKinematics(q).tip.z, 0.0) << "step " << i;
+  }
+  EXPECT_LT(ForwardKinematics(q).tip.z, 0.01);  // resting on the surface
 }
 
 TEST(PressButtonTest, LayoutIsDeterministicBySeed) {
@@ -146,6 +158,21 @@ TEST(ObservationTest, CarriesCamerasJointsAndInstruction) {
   // Another layout looks different from overhead.
   task->Reset(5);
   EXPECT_NE(Observe(*task).overhead.rgb, o.overhead.rgb);
+}
+
+TEST(DemosTest, PushedExpertRecoversAndKeepsOnlyItsOwnSteps) {
+  DemoOptions plain, pushed;
+  plain.layouts = pushed.layouts = 6;
+  plain.perturb_probability = 0;
+  pushed.perturb_probability = 0.05;
+  const DemoSet a = CollectDemos(plain), b = CollectDemos(pushed);
+  EXPECT_EQ(a.perturbations, 0);
+  EXPECT_EQ(a.successes, a.episodes);
+  EXPECT_GT(b.perturbations, 10);
+  EXPECT_GE(b.successes, b.episodes * 2 / 3);  // recovery usually works
+  // Pushed steps are left out, recoveries kept: the data differs.
+  ASSERT_FALSE(b.samples.empty());
+  EXPECT_NE(a.samples.size(), b.samples.size());
 }
 
 }  // namespace

@@ -34,6 +34,7 @@ TEST(TrainerTest, TinyPolicyLearnsAndServes) {
   sim::DemoOptions d;
   d.layouts = 2;
   d.every = 3;
+  d.perturb_probability = 0;
   sim::DemoSet demos = sim::CollectDemos(d);
   ASSERT_EQ(demos.successes, demos.episodes);
   ASSERT_GT(demos.samples.size(), 50u);
@@ -48,6 +49,7 @@ TEST(TrainerTest, TinyPolicyLearnsAndServes) {
   o.learning_rate = 3e-3;
   o.log_every = 1000;
   const std::string path = ::testing::TempDir() + "/tiny_policy.pt";
+  o.inputs_key_out = ::testing::TempDir() + "/tiny_policy_input_keys.pt";
   std::ostringstream log;
   auto report = TrainFlowPolicy(c, demos.samples, o, path, log);
   ASSERT_TRUE(report.ok()) << report.status();
@@ -61,7 +63,7 @@ TEST(TrainerTest, TinyPolicyLearnsAndServes) {
   EXPECT_EQ(info.action_dim, 6);
   EXPECT_EQ(info.num_steps, 10);
   EXPECT_EQ(info.observation_spec.size(), 3u);
-  EXPECT_EQ(info.key_source_dim, 2 * 8 * 8 * 8 + 32);
+  EXPECT_EQ(info.key_source_dim, 2 * 3 * 8 + 32);  // keypoints, pooled, c
   const engine::Observation obs = ToEngine(demos.samples[0].observation);
   ASSERT_TRUE(engine::ValidateObservation(info, obs).ok());
   const engine::Observation* batch[] = {&obs};
@@ -71,6 +73,33 @@ TEST(TrainerTest, TinyPolicyLearnsAndServes) {
   const int rows[] = {0};
   const float tau[] = {0.5f};
   EXPECT_TRUE((*model)->Velocity(**encoded, rows, x, tau, absl::MakeSpan(v)).ok());
+
+  // The same weights with keys from the encoder's inputs: a longer key,
+  // the same actions.
+  auto inputs = engine::LoadTorchScriptModel({o.inputs_key_out, "cpu", 1});
+  ASSERT_TRUE(inputs.ok()) << inputs.status();
+  const int64_t vocab = static_cast<int64_t>(InstructionVocabulary(demos.samples).size());
+  EXPECT_EQ((*inputs)->info().key_source_dim, 2 * 64 * 64 * 3 + 6 + vocab);
+  auto encoded_inputs = (*inputs)->Encode(batch);
+  ASSERT_TRUE(encoded_inputs.ok()) << encoded_inputs.status();
+  std::vector<float> v_inputs(60);
+  ASSERT_TRUE((*inputs)->Velocity(**encoded_inputs, rows, x, tau,
+                                  absl::MakeSpan(v_inputs)).ok());
+  EXPECT_EQ(v_inputs, v);
+
+  // Rekeying the saved file gives the same model as training wrote.
+  const std::string rekeyed = ::testing::TempDir() + "/tiny_rekeyed.pt";
+  ASSERT_TRUE(SaveWithInputKeys(path, rekeyed).ok());
+  auto again = engine::LoadTorchScriptModel({rekeyed, "cpu", 1});
+  ASSERT_TRUE(again.ok()) << again.status();
+  EXPECT_EQ((*again)->info().key_source_dim, (*inputs)->info().key_source_dim);
+  auto encoded_again = (*again)->Encode(batch);
+  ASSERT_TRUE(encoded_again.ok());
+  std::vector<float> v_again(60);
+  ASSERT_TRUE((*again)->Velocity(**encoded_again, rows, x, tau,
+                                 absl::MakeSpan(v_again)).ok());
+  EXPECT_EQ(v_again, v);
+  EXPECT_FALSE(SaveWithInputKeys(rekeyed + ".missing", rekeyed).ok());
 }
 
 TEST(TrainerTest, VocabularyHasEveryInstructionWord) {

@@ -51,11 +51,20 @@ void Account(const v1::PredictResponse& r, EpisodeResult& e) {
   e.fallbacks += r.cache().fallback();
   e.nfe += r.cache().nfe();
   if (r.cache().hit()) e.hit_similarity_sum += r.cache().similarity();
+  if (r.cache().similarity() > -1) {
+    ++e.lookups;
+    e.top1_similarity_sum += r.cache().similarity();
+  }
   e.encode_us += r.timing().encode_us();
   e.projection_us += r.timing().key_projection_us();
   e.lookup_us += r.timing().lookup_us();
   e.head_us += r.timing().action_head_us();
   e.total_us += r.timing().total_us();
+  if (r.cache().hit()) {
+    e.hit_projection_us += r.timing().key_projection_us();
+    e.hit_lookup_us += r.timing().lookup_us();
+    e.hit_head_us += r.timing().action_head_us();
+  }
 }
 
 absl::StatusOr<EpisodeResult> RunEpisode(client::PolicyClient& policy,
@@ -75,7 +84,10 @@ absl::StatusOr<EpisodeResult> RunEpisode(client::PolicyClient& policy,
   sim::StepResult step;
   v1::PredictOptions options = o.predict;
   while (!step.done) {
-    if (o.noise_seed) options.set_noise_seed(o.noise_seed + e.predicts);
+    if (o.noise_seed) {  // a distinct, reproducible A^0 per layout and call
+      options.set_noise_seed(SplitMix64::Mix(
+          o.noise_seed ^ SplitMix64::Mix(seed * 1000003 + e.predicts)));
+    }
     absl::StatusOr<v1::PredictResponse> r =
         policy.Predict(id, task->steps(), ToProto(sim::Observe(*task)), options);
     if (!r.ok()) return r.status();
@@ -141,11 +153,16 @@ FleetSummary Summarise(const std::vector<EpisodeResult>& episodes,
     s.fallbacks += e.fallbacks;
     s.nfe += e.nfe;
     s.hit_similarity_sum += e.hit_similarity_sum;
+    s.lookups += e.lookups;
+    s.top1_similarity_sum += e.top1_similarity_sum;
     s.encode_us += e.encode_us;
     s.projection_us += e.projection_us;
     s.lookup_us += e.lookup_us;
     s.head_us += e.head_us;
     s.total_us += e.total_us;
+    s.hit_projection_us += e.hit_projection_us;
+    s.hit_lookup_us += e.hit_lookup_us;
+    s.hit_head_us += e.hit_head_us;
   }
   return s;
 }
@@ -158,6 +175,14 @@ double FleetSummary::hit_rate() const {
 }
 double FleetSummary::mean_hit_similarity() const {
   return hits ? hit_similarity_sum / hits : 0;
+}
+double FleetSummary::mean_hit_path_us() const {
+  return hits ? static_cast<double>(hit_head_us + hit_projection_us +
+                                    hit_lookup_us) / hits
+              : 0;
+}
+double FleetSummary::mean_top1_similarity() const {
+  return lookups ? top1_similarity_sum / lookups : 0;
 }
 double FleetSummary::mean_nfe() const {
   return predicts ? static_cast<double>(nfe) / predicts : 0;

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <set>
 
 #include "absl/strings/str_cat.h"
@@ -63,18 +64,35 @@ void AddMetadata(torch::jit::Module& m, const FlowPolicyConfig& c,
   m.register_attribute("vocab", c10::ListType::ofStrings(), words);
 }
 
+// Cell centres in [-1, 1] of a side x side feature map, row-major.
+void AddGrid(torch::jit::Module& m, int64_t side) {
+  const at::Tensor r = (torch::arange(side).to(torch::kFloat) + 0.5) /
+                           static_cast<double>(side) * 2 - 1;
+  m.register_buffer("grid_x", r.repeat({side}).view({1, 1, -1}));
+  m.register_buffer("grid_y",
+                    r.repeat_interleave(side).view({1, 1, -1}));
+}
+
 torch::jit::Module Build(const FlowPolicyConfig& c,
-                         const std::vector<std::string>& vocab) {
+                         const std::vector<std::string>& vocab,
+                         KeySource key_source) {
   torch::jit::Module m("DemoFlowPolicy");
   AddMetadata(m, c, vocab);
   const int ch = c.conv_channels;
   for (const char* cam : {"o", "w"}) {
     AddConv(m, absl::StrCat(cam, "1"), 3, ch / 2);
     AddConv(m, absl::StrCat(cam, "2"), ch / 2, ch);
-    AddConv(m, absl::StrCat(cam, "3"), ch, ch);
+    AddConv(m, absl::StrCat(cam, "3"), ch, ch);  // keypoint maps
+    // FiLM from the instruction, starting as the identity.
+    m.register_parameter(absl::StrCat("f", cam, "_w"),
+                         torch::zeros({static_cast<int64_t>(vocab.size()), 2 * ch}),
+                         false);
+    m.register_parameter(absl::StrCat("f", cam, "_b"), torch::zeros({2 * ch}),
+                         false);
   }
-  const int64_t side = (c.image_size + 7) / 8;
-  const int64_t feat = 2 * ch * side * side;
+  AddGrid(m, (c.image_size + 3) / 4);
+  m.register_parameter("kp_gain", torch::full({1}, 10.0), false);
+  const int64_t feat = 2 * (3 * ch);  // per camera: x, y per map + pooled
   AddLinear(m, "e1", feat + kJoints + static_cast<int64_t>(vocab.size()),
             c.cond_dim);
   AddLinear(m, "e2", c.cond_dim, c.cond_dim);
@@ -87,8 +105,44 @@ torch::jit::Module Build(const FlowPolicyConfig& c,
   std::vector<float> freqs;
   for (int i = 0; i < kFreqs; ++i) freqs.push_back(std::pow(2.0f, i));
   m.register_buffer("freqs", torch::tensor(freqs));
-  m.define(std::string(kPolicyScript) + VelocityScript(c.head_layers));
+  m.define(PolicyScript(key_source) + VelocityScript(c.head_layers));
   return m;
+}
+
+// The trained weights under the other key source, saved to `path`.
+void SaveWithKeySource(const torch::jit::Module& trained,
+                       const FlowPolicyConfig& c,
+                       const std::vector<std::string>& vocab,
+                       KeySource key_source, const std::string& path) {
+  torch::jit::Module m = Build(c, vocab, key_source);
+  torch::NoGradGuard no_grad;
+  for (const auto& p : trained.named_parameters()) {
+    m.attr(p.name).toTensor().copy_(p.value);
+  }
+  m.save(path);
+}
+
+// The configuration a saved demo policy was built with, from its
+// attributes and parameter shapes.
+FlowPolicyConfig ConfigOf(const torch::jit::Module& m,
+                          std::vector<std::string>& vocab) {
+  FlowPolicyConfig c;
+  c.model_name = m.attr("model_name").toStringRef();
+  c.horizon = static_cast<int>(m.attr("action_horizon").toInt());
+  c.num_steps = static_cast<int>(m.attr("num_steps").toInt());
+  c.image_size = static_cast<int>(
+      m.attr("observation_spec").toList().get(0).toTupleRef().elements()[2]
+          .toIntList()[0]);
+  c.conv_channels = static_cast<int>(m.attr("o3_w").toTensor().size(0));
+  c.cond_dim = static_cast<int>(m.attr("e2_w").toTensor().size(0));
+  c.head_hidden = static_cast<int>(m.attr("h0_w").toTensor().size(1));
+  c.head_layers = 0;
+  while (m.hasattr(absl::StrCat("h", c.head_layers, "_w"))) ++c.head_layers;
+  vocab.clear();
+  for (const c10::IValue& w : m.attr("vocab").toListRef()) {
+    vocab.push_back(w.toStringRef());
+  }
+  return c;
 }
 
 // Bag of instruction words, as the model's words() computes it.
@@ -131,37 +185,63 @@ Batch MakeBatch(const std::vector<sim::DemoSample>& demos,
   return out;
 }
 
-// Flow-matching loss of one batch (noise at tau = 1).
-at::Tensor Loss(torch::jit::Module& m, const Batch& batch) {
-  const int64_t b = batch.actions.size(0);
+// Flow-matching loss of one batch (noise at tau = 1), with `k` draws of
+// (tau, eps) per observation: the encoder runs once for all of them. The
+// head predicts the clean chunk (loss on it), its velocity follows.
+at::Tensor Loss(torch::jit::Module& m, const Batch& batch, int k) {
+  const at::Tensor a = batch.actions.repeat_interleave(k, 0);
+  const int64_t b = a.size(0);
   const at::Tensor tau = torch::rand({b});
-  const at::Tensor eps = torch::randn_like(batch.actions);
+  const at::Tensor eps = torch::randn_like(a);
   const at::Tensor t = tau.view({b, 1, 1});
-  const at::Tensor x = t * eps + (1 - t) * batch.actions;
-  c10::IValue cond = m.get_method("features")(
-      {batch.overhead, batch.wrist, batch.state, batch.words});
-  const at::Tensor v =
-      m.get_method("velocity")({x, tau, cond}).toTensor();
-  return torch::mse_loss(v, eps - batch.actions);
+  const at::Tensor x = t * eps + (1 - t) * a;
+  c10::Dict<std::string, at::Tensor> cond;
+  for (const auto& kv : m.get_method("features")(
+                            {batch.overhead, batch.wrist, batch.state,
+                             batch.words})
+                            .toGenericDict()) {
+    cond.insert(kv.key().toStringRef(),
+                kv.value().toTensor().repeat_interleave(k, 0));
+  }
+  const at::Tensor a_hat = m.get_method("denoise")({x, tau, cond}).toTensor();
+  return torch::mse_loss(a_hat, a);
 }
 
 }  // namespace
 
+std::string PolicyScript(KeySource source) {
+  std::string s = kPolicyScript;
+  const std::string expr =
+      source == KeySource::kEncoderOutputs
+          ? "torch.cat([f, c], 1)"
+          : "torch.cat([overhead.reshape(overhead.shape[0], -1).float() / "
+            "255.0, wrist.reshape(wrist.shape[0], -1).float() / 255.0, "
+            "state, words], 1)";
+  s.replace(s.find("KEY_SOURCE"), std::strlen("KEY_SOURCE"), expr);
+  return s;
+}
+
 std::string VelocityScript(int layers) {
   std::string s =
-      "\ndef velocity(self, x: Tensor, tau: Tensor, cond: Dict[str, Tensor]) "
+      "\ndef denoise(self, x: Tensor, tau: Tensor, cond: Dict[str, Tensor]) "
       "-> Tensor:\n"
       "    b = x.shape[0]\n"
       "    t = tau.view(b, 1) * self.freqs.view(1, -1)\n"
-      "    h = torch.cat([x.reshape(b, -1), cond[\"cond\"], torch.sin(t), "
-      "torch.cos(t)], 1)\n";
+      "    state = cond[\"state\"].unsqueeze(1)\n"
+      "    h = torch.cat([(x - state).reshape(b, -1), cond[\"cond\"], "
+      "torch.sin(t), torch.cos(t)], 1)\n";
   for (int i = 0; i < layers; ++i) {
     absl::StrAppend(&s, "    h = torch.relu(torch.addmm(self.h", i,
                     "_b, h, self.h", i, "_w))\n");
   }
-  absl::StrAppend(&s,
-                  "    return torch.addmm(self.out_b, h, self.out_w).view("
-                  "b, self.action_horizon, self.action_dim)\n");
+  absl::StrAppend(
+      &s,
+      "    return state + torch.addmm(self.out_b, h, self.out_w).view("
+      "b, self.action_horizon, self.action_dim)\n"
+      "\ndef velocity(self, x: Tensor, tau: Tensor, cond: Dict[str, Tensor]) "
+      "-> Tensor:\n"
+      "    a = self.denoise(x, tau, cond)\n"
+      "    return (x - a) / tau.clamp(min=0.02).view(-1, 1, 1)\n");
   return s;
 }
 
@@ -176,6 +256,53 @@ std::vector<std::string> InstructionVocabulary(
   return {words.begin(), words.end()};
 }
 
+namespace {
+
+// Exponential moving average of the parameters, the weights that are saved
+// (smoother than the last step's).
+class Ema {
+ public:
+  Ema(const std::vector<at::Tensor>& params, double decay)
+      : params_(params), decay_(decay) {
+    for (const at::Tensor& p : params) shadow_.push_back(p.detach().clone());
+  }
+  void Update(int64_t step) {
+    torch::NoGradGuard no_grad;
+    const double d = std::min(decay_, (1.0 + step) / (10.0 + step));
+    for (size_t i = 0; i < params_.size(); ++i) {
+      shadow_[i].mul_(d).add_(params_[i].detach(), 1 - d);
+    }
+  }
+  void CopyToParams() {
+    torch::NoGradGuard no_grad;
+    for (size_t i = 0; i < params_.size(); ++i) params_[i].copy_(shadow_[i]);
+  }
+  // Saves `m` with the averaged weights, keeping its training weights.
+  void SaveAveraged(torch::jit::Module& m, const std::string& path) {
+    torch::NoGradGuard no_grad;
+    std::vector<at::Tensor> live;
+    for (const at::Tensor& p : params_) live.push_back(p.detach().clone());
+    CopyToParams();
+    m.save(path);
+    for (size_t i = 0; i < params_.size(); ++i) params_[i].copy_(live[i]);
+  }
+
+ private:
+  std::vector<at::Tensor> params_, shadow_;
+  const double decay_;
+};
+
+// Cosine decay from the initial rate to 5% of it over `total` steps.
+void SetLearningRate(torch::optim::Adam& adam, double base, int64_t step,
+                     int64_t total) {
+  const double f = 0.05 + 0.95 * 0.5 * (1 + std::cos(M_PI * step / total));
+  for (auto& group : adam.param_groups()) {
+    static_cast<torch::optim::AdamOptions&>(group.options()).lr(base * f);
+  }
+}
+
+}  // namespace
+
 absl::StatusOr<TrainReport> TrainFlowPolicy(
     const FlowPolicyConfig& config, const std::vector<sim::DemoSample>& demos,
     const TrainOptions& o, const std::string& out_path, std::ostream& log) {
@@ -185,19 +312,23 @@ absl::StatusOr<TrainReport> TrainFlowPolicy(
     at::set_num_threads(std::max(1, o.threads));
     const std::vector<std::string> vocab =
         config.vocab.empty() ? InstructionVocabulary(demos) : config.vocab;
-    torch::jit::Module m = Build(config, vocab);
+    torch::jit::Module m = Build(config, vocab, KeySource::kEncoderOutputs);
     std::vector<at::Tensor> params;
     for (const at::Tensor& p : m.parameters()) {
       p.set_requires_grad(true);
       params.push_back(p);
     }
     torch::optim::Adam adam(params, torch::optim::AdamOptions(o.learning_rate));
+    Ema ema(params, o.ema_decay);
     TrainReport report;
     report.samples = static_cast<int64_t>(demos.size());
     for (const at::Tensor& p : params) report.parameters += p.numel();
     std::vector<size_t> order(demos.size());
     for (size_t i = 0; i < order.size(); ++i) order[i] = i;
     SplitMix64 shuffle(o.seed + 1);
+    const int64_t per_epoch =
+        (static_cast<int64_t>(order.size()) + o.batch_size - 1) / o.batch_size;
+    int64_t step = 0;
     for (int epoch = 0; epoch < o.epochs; ++epoch) {
       for (size_t i = order.size() - 1; i > 0; --i) {
         std::swap(order[i], order[shuffle.Uniform(i + 1)]);
@@ -210,27 +341,52 @@ absl::StatusOr<TrainReport> TrainFlowPolicy(
             order.begin() + std::min(order.size(), start + o.batch_size));
         const Batch batch =
             MakeBatch(demos, idx, vocab, config.image_size, config.horizon);
+        SetLearningRate(adam, o.learning_rate, step, per_epoch * o.epochs);
         adam.zero_grad();
-        at::Tensor loss = Loss(m, batch);
+        at::Tensor loss = Loss(m, batch, std::max(1, o.noise_samples));
         loss.backward();
         adam.step();
+        ema.Update(step++);
         sum += loss.item<double>();
         if (++batches % o.log_every == 0) {
-          log << absl::StrFormat("epoch %d batch %d loss %.4f\n", epoch + 1,
-                                 batches, sum / batches);
+          log << absl::StrFormat("epoch %d batch %d/%d loss %.4f\n", epoch + 1,
+                                 batches, per_epoch, sum / batches);
         }
       }
       const double mean = sum / std::max(1, batches);
       if (epoch == 0) report.first_epoch_loss = mean;
       report.last_epoch_loss = mean;
       log << absl::StrFormat("epoch %d/%d: loss %.4f over %d samples\n",
-                             epoch + 1, o.epochs, mean, demos.size());
+                             epoch + 1, o.epochs, mean, demos.size())
+          << std::flush;
+      if (o.save_every_epoch && epoch + 1 < o.epochs) {
+        ema.SaveAveraged(m, out_path);
+      }
     }
     for (at::Tensor& p : params) p.set_requires_grad(false);
+    ema.CopyToParams();
     m.save(out_path);
+    if (!o.inputs_key_out.empty()) {
+      SaveWithKeySource(m, config, vocab, KeySource::kEncoderInputs,
+                        o.inputs_key_out);
+    }
     return report;
   } catch (const std::exception& e) {
     return absl::InternalError(absl::StrCat("training failed: ", e.what()));
+  }
+}
+
+absl::Status SaveWithInputKeys(const std::string& trained_path,
+                               const std::string& out_path) {
+  try {
+    torch::jit::Module trained = torch::jit::load(trained_path);
+    std::vector<std::string> vocab;
+    const FlowPolicyConfig c = ConfigOf(trained, vocab);
+    SaveWithKeySource(trained, c, vocab, KeySource::kEncoderInputs, out_path);
+    return absl::OkStatus();
+  } catch (const std::exception& e) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("not a demo policy (", trained_path, "): ", e.what()));
   }
 }
 

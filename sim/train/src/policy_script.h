@@ -1,7 +1,16 @@
 // TorchScript source of the demo policy's methods (internal). Dimensions
 // come from the parameters' shapes and the metadata attributes; the
 // velocity method is generated (VelocityScript) because the number of
-// hidden layers is a parameter.
+// hidden layers is a parameter, and KEY_SOURCE is replaced by the
+// expression the cache key is made from (PolicyScript).
+//
+// Each camera: two strided convs, the second modulated by the instruction
+// (FiLM: per-channel scale and shift from the bag of words, so the maps
+// can pick out the named object), then one conv read out as
+// spatial-softmax keypoints (expected x, y of each channel, sub-cell
+// precise; a learned gain, starting high, keeps the maps from staying
+// flat) next to the globally pooled features; the head sees the noisy
+// chunk relative to the current joint state.
 #ifndef ACTIONCACHE_TRAIN_SRC_POLICY_SCRIPT_H_
 #define ACTIONCACHE_TRAIN_SRC_POLICY_SCRIPT_H_
 
@@ -10,25 +19,33 @@
 namespace actioncache::train {
 
 inline constexpr char kPolicyScript[] = R"(
-def cnn(self, img: Tensor, w1: Tensor, b1: Tensor, w2: Tensor, b2: Tensor,
-        w3: Tensor, b3: Tensor) -> Tensor:
+def camera(self, img: Tensor, film: Tensor, w1: Tensor, b1: Tensor,
+           w2: Tensor, b2: Tensor, w3: Tensor, b3: Tensor) -> Tensor:
     x = img.permute(0, 3, 1, 2).float() / 255.0
     x = torch.relu(torch.conv2d(x, w1, b1, [2, 2], [1, 1]))
-    x = torch.relu(torch.conv2d(x, w2, b2, [2, 2], [1, 1]))
-    x = torch.relu(torch.conv2d(x, w3, b3, [2, 2], [1, 1]))
-    return x.reshape(x.shape[0], -1)
+    x = torch.conv2d(x, w2, b2, [2, 2], [1, 1])
+    gamma, beta = film.unsqueeze(2).unsqueeze(3).chunk(2, 1)
+    x = torch.relu(x * (1.0 + gamma) + beta)
+    pooled = x.mean([2, 3])
+    m = torch.conv2d(x, w3, b3, [1, 1], [1, 1]) * self.kp_gain
+    p = torch.softmax(m.reshape(m.shape[0], m.shape[1], -1), 2)
+    kx = (p * self.grid_x).sum(2)
+    ky = (p * self.grid_y).sum(2)
+    return torch.cat([kx, ky, pooled], 1)
 
 def features(self, overhead: Tensor, wrist: Tensor, state: Tensor,
              words: Tensor) -> Dict[str, Tensor]:
-    a = self.cnn(overhead, self.o1_w, self.o1_b, self.o2_w, self.o2_b,
-                 self.o3_w, self.o3_b)
-    w = self.cnn(wrist, self.w1_w, self.w1_b, self.w2_w, self.w2_b,
-                 self.w3_w, self.w3_b)
+    a = self.camera(overhead, torch.addmm(self.fo_b, words, self.fo_w),
+                    self.o1_w, self.o1_b, self.o2_w, self.o2_b,
+                    self.o3_w, self.o3_b)
+    w = self.camera(wrist, torch.addmm(self.fw_b, words, self.fw_w),
+                    self.w1_w, self.w1_b, self.w2_w, self.w2_b,
+                    self.w3_w, self.w3_b)
     f = torch.cat([a, w], 1)
     c = torch.relu(torch.addmm(self.e1_b, torch.cat([f, state, words], 1),
                                self.e1_w))
     c = torch.relu(torch.addmm(self.e2_b, c, self.e2_w))
-    return {"key_source": torch.cat([f, c], 1), "cond": c}
+    return {"key_source": KEY_SOURCE, "cond": c, "state": state}
 
 def words(self, instruction: str, batch: int) -> Tensor:
     v = torch.zeros([len(self.vocab)])
@@ -44,6 +61,11 @@ def encode(self, obs: Dict[str, Tensor], instruction: str) -> Dict[str, Tensor]:
     return self.features(obs["overhead"], obs["wrist"], state, words)
 
 )";
+
+// The encoder methods with key_source made from the encoder's outputs
+// (features and condition) or from its inputs (pixels, state, words).
+enum class KeySource { kEncoderOutputs, kEncoderInputs };
+std::string PolicyScript(KeySource source);
 
 // velocity(x, tau, cond) with hidden layers h0 .. h{layers-1}.
 std::string VelocityScript(int layers);

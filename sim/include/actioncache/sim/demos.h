@@ -2,6 +2,9 @@
 // runs each layout with a random mode (so the data is multimodal), and
 // every control step of a successful episode becomes one sample: what the
 // robot observed and the next H joint targets the expert commanded.
+// Against covariate shift, the expert is now and then pushed off its plan
+// for a few steps and replans from there; the pushed steps are not kept,
+// the recovery is (noise injection in the manner of DART).
 #ifndef ACTIONCACHE_SIM_DEMOS_H_
 #define ACTIONCACHE_SIM_DEMOS_H_
 
@@ -25,11 +28,18 @@ struct DemoOptions {
   int horizon = 10;         // H
   int image_size = 64;
   int every = 1;            // keep one step in `every`
+  // Chance per step of starting a push, its length and its size (the
+  // standard deviation of the offset added to each arm joint, rad).
+  // perturb_probability = 0 gives the plain expert.
+  double perturb_probability = 0.04;
+  int perturb_steps = 6;
+  double perturb_scale = 0.04;
 };
 
 struct DemoSet {
   std::vector<DemoSample> samples;
   int episodes = 0, successes = 0;
+  int perturbations = 0;  // pushes in the episodes (kept or not)
 };
 
 DemoSet CollectDemos(const DemoOptions& options);

@@ -63,7 +63,8 @@ std::vector<std::string> TaskNames();
 inline constexpr double kMaxJointStep = 0.12;
 
 // One control step of the arm: every joint moves toward its (clamped)
-// target by at most kMaxJointStep.
+// target by at most kMaxJointStep, and the table stops the tip (the arm
+// stalls on the surface rather than passing through it).
 Joints MoveToward(const Joints& current, const Joints& targets);
 
 }  // namespace actioncache::sim

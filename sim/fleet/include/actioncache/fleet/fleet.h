@@ -37,25 +37,33 @@ struct EpisodeResult {
   bool success = false;
   std::string reason;
   int steps = 0, predicts = 0, hits = 0, fallbacks = 0;
+  int lookups = 0;  // Predicts that searched the cache
   int64_t nfe = 0;
   double hit_similarity_sum = 0;
+  double top1_similarity_sum = 0;  // over lookups, hit or not
   // Sums over the episode's Predicts, microseconds.
   int64_t encode_us = 0, projection_us = 0, lookup_us = 0, head_us = 0,
           total_us = 0;
+  // The same over its hits only (the hit path).
+  int64_t hit_projection_us = 0, hit_lookup_us = 0, hit_head_us = 0;
 };
 
 struct FleetSummary {
   int episodes = 0, successes = 0;
-  int64_t predicts = 0, hits = 0, fallbacks = 0, nfe = 0;
-  double hit_similarity_sum = 0;
+  int64_t predicts = 0, hits = 0, fallbacks = 0, nfe = 0, lookups = 0;
+  double hit_similarity_sum = 0, top1_similarity_sum = 0;
   int64_t encode_us = 0, projection_us = 0, lookup_us = 0, head_us = 0,
           total_us = 0;
+  int64_t hit_projection_us = 0, hit_lookup_us = 0, hit_head_us = 0;
   double success_rate() const;
   double hit_rate() const;
   double mean_hit_similarity() const;
+  double mean_top1_similarity() const;  // over lookups
   double mean_nfe() const;
   double mean_head_us() const;  // per Predict
   double mean_total_us() const;
+  // Action head plus key projection and lookup, per hit.
+  double mean_hit_path_us() const;
 };
 
 absl::StatusOr<std::vector<EpisodeResult>> RunFleet(const FleetOptions& options);

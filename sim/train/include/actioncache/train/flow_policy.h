@@ -3,16 +3,23 @@
 // demonstrations and saved as TorchScript meeting the model contract
 // (DESIGN section 3), so policy_server serves it like any other model.
 //
-//   encoder   two cameras (uint8 [S, S, 3]) -> 3 strided convs each;
+//   encoder   two cameras (uint8 [S, S, 3]) -> 2 strided convs and a
+//             spatial-softmax keypoint conv each, plus pooled features;
 //             [features, joint state, bag of instruction words] -> MLP
-//             -> condition c; key_source = [conv features, c]
-//   head      velocity(x, tau, c): MLP over [x (H x 6), c, sin/cos(tau)]
+//             -> condition c; key_source = [camera features, c]
+//   head      denoise(x, tau, c) = state + MLP over [x - state (H x 6), c,
+//             sin/cos(tau)]: the clean chunk a^ as an offset from the
+//             joint state; velocity(x, tau, c) = (x - a^) / tau, which is
+//             E[eps - a | x] when a^ = E[a | x]
 //             with `head_layers` hidden layers of `head_hidden` units;
 //             its cost per step dominates a ten-step Predict
 //   training  flow matching, openpi convention (noise at tau = 1):
-//             x_tau = tau * eps + (1 - tau) * a, target eps - a
+//             x_tau = tau * eps + (1 - tau) * a, loss |a^ - a|^2 (the
+//             velocity loss weighted by tau^2: precise final chunks)
 //
-// Training is deterministic for a given seed and thread count.
+// Training (Adam, cosine learning-rate decay, an exponential moving
+// average of the weights saved) is deterministic for a given seed and
+// thread count.
 #ifndef ACTIONCACHE_TRAIN_FLOW_POLICY_H_
 #define ACTIONCACHE_TRAIN_FLOW_POLICY_H_
 
@@ -46,6 +53,12 @@ struct TrainOptions {
   uint64_t seed = 0;
   int threads = 2;
   int log_every = 100;  // batches between progress lines
+  double ema_decay = 0.999;  // of the saved (averaged) weights
+  int noise_samples = 2;     // (tau, eps) draws per observation and step
+  bool save_every_epoch = false;  // also write out_path after each epoch
+  // If set, the same weights are also saved here with key_source made
+  // from the encoder's inputs (pixels, state, words) instead of its outputs.
+  std::string inputs_key_out;
 };
 
 struct TrainReport {
@@ -60,6 +73,11 @@ absl::StatusOr<TrainReport> TrainFlowPolicy(
     const FlowPolicyConfig& config, const std::vector<sim::DemoSample>& demos,
     const TrainOptions& options, const std::string& out_path,
     std::ostream& log);
+
+// Rewrites a saved demo policy with keys from the encoder's inputs (what
+// TrainOptions::inputs_key_out writes), without training.
+absl::Status SaveWithInputKeys(const std::string& trained_path,
+                               const std::string& out_path);
 
 // The words of every instruction in `demos`, sorted.
 std::vector<std::string> InstructionVocabulary(

@@ -1,4 +1,4 @@
-#include "server_process.h"
+#include "actioncache/client/server_process.h"
 
 #include <netinet/in.h>
 #include <sys/socket.h>
@@ -9,7 +9,7 @@
 #include "absl/strings/str_cat.h"
 #include "actioncache/client/channel.h"
 
-namespace actioncache::testing {
+namespace actioncache::client {
 
 ServerProcess::ServerProcess(std::string binary, std::string health_service,
                              std::string dir, std::string name,
@@ -67,4 +67,4 @@ int PickFreePort() {
   return port;
 }
 
-}  // namespace actioncache::testing
+}  // namespace actioncache::client

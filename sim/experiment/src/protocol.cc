@@ -1,0 +1,226 @@
+#include "actioncache/experiment/protocol.h"
+
+#include <cmath>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/time/clock.h"
+#include "actioncache/common/status_macros.h"
+#include "actioncache/experiment/services.h"
+#include "actioncache/sim/task.h"
+#include "src/replay_study.h"
+
+namespace actioncache::experiment {
+namespace {
+
+std::vector<std::string> ServerFlags(const ExperimentOptions& o,
+                                     const std::string& model,
+                                     const std::string& ns, int64_t capacity) {
+  return {absl::StrCat("--model=", model),
+          absl::StrCat("--cache_namespace=", ns),
+          absl::StrCat("--capacity=", capacity),
+          absl::StrCat("--policy=", o.policy),
+          absl::StrCat("--threads=", o.threads),
+          absl::StrCat("--t_hit=", o.t_hit), "--n_hit_levels=0,1,2"};
+}
+
+v1::PredictOptions CacheOptions(float t_hit, int n_hit) {
+  v1::PredictOptions p;
+  p.set_read_only_cache(true);
+  p.set_t_hit(t_hit);
+  p.set_n_hit(n_hit);
+  return p;
+}
+
+v1::PredictOptions Bypass() {
+  v1::PredictOptions p;
+  p.set_bypass_cache(true);
+  return p;
+}
+
+// Runs fleets against the started services and keeps run ids unique.
+class Runner {
+ public:
+  Runner(const ExperimentOptions& o, Services& s, std::ostream& log)
+      : o_(o), services_(s), log_(log) {}
+
+  // Full NFE with T_hit = 1 on the prefill layouts; successes commit.
+  absl::StatusOr<fleet::FleetSummary> Prefill(const std::string& server) {
+    v1::PredictOptions p;
+    p.set_t_hit(1.0f);
+    ASSIGN_OR_RETURN(std::vector<fleet::EpisodeResult> e,
+                     Fleet(server, p, o_.prefill_seed, o_.prefill_episodes, 7));
+    const fleet::FleetSummary s = fleet::Summarise(e);
+    log_ << absl::StrFormat("prefill %s: %d/%d episodes succeeded\n", server,
+                            s.successes, s.episodes)
+         << std::flush;
+    return s;
+  }
+
+  absl::StatusOr<Measured> Measure(const std::string& label,
+                                   const std::string& server,
+                                   const v1::PredictOptions& p) {
+    std::vector<fleet::FleetSummary> runs;
+    std::vector<fleet::EpisodeResult> all;
+    for (int n = 0; n < o_.noise_seeds; ++n) {
+      ASSIGN_OR_RETURN(std::vector<fleet::EpisodeResult> e,
+                       Fleet(server, p, o_.eval_seed, o_.eval_episodes,
+                             1000 + 17 * n));
+      runs.push_back(fleet::Summarise(e));
+      all.insert(all.end(), e.begin(), e.end());
+    }
+    std::vector<fleet::FleetSummary> by_task;
+    for (const std::string& t : sim::TaskNames()) {
+      by_task.push_back(fleet::Summarise(all, t));
+    }
+    Measured m = Combine(label, std::move(runs), by_task);
+    log_ << absl::StrFormat(
+                "%-34s SR %5.1f%% +- %4.1f  hit %5.1f%%  head %6.0f us\n",
+                label, 100 * m.sr_mean, 100 * m.sr_std, 100 * m.hit_mean,
+                m.pooled.mean_head_us())
+         << std::flush;
+    return m;
+  }
+
+ private:
+  absl::StatusOr<std::vector<fleet::EpisodeResult>> Fleet(
+      const std::string& server, const v1::PredictOptions& p, uint64_t seed,
+      int episodes, uint64_t noise_seed) {
+    fleet::FleetOptions f;
+    f.policy_target = services_.target(server);
+    f.robots = o_.robots;
+    f.episodes = episodes;
+    f.first_seed = seed;
+    f.execute_steps = o_.execute_steps;
+    f.predict = p;
+    f.noise_seed = noise_seed;
+    f.run_id = absl::StrCat(server, "-run", ++runs_);
+    return fleet::RunFleet(f);
+  }
+
+  const ExperimentOptions& o_;
+  Services& services_;
+  std::ostream& log_;
+  int runs_ = 0;
+};
+
+// Table 1 and the T_hit sweep of the outputs-key namespace.
+absl::Status MainStudy(const ExperimentOptions& o, Runner& run,
+                       ExperimentResults& r) {
+  ASSIGN_OR_RETURN(Measured nfe10, run.Measure("Base NFE=10", "main", Bypass()));
+  ASSIGN_OR_RETURN(Measured nfe1, run.Measure("Base NFE=1", "nfe1", Bypass()));
+  r.table1 = {nfe10, nfe1};
+  for (int n_hit : {2, 1, 0}) {
+    ASSIGN_OR_RETURN(
+        Measured m, run.Measure(absl::StrCat("ActionCache N_hit=", n_hit),
+                                "main", CacheOptions(o.t_hit, n_hit)));
+    r.table1.push_back(m);
+  }
+  for (float t : o.t_hits) {
+    Measured m = r.table1[3];  // N_hit = 1 at o.t_hit
+    if (t != o.t_hit) {
+      ASSIGN_OR_RETURN(m, run.Measure(absl::StrFormat("keys=outputs T_hit=%.2f", t),
+                                      "main", CacheOptions(t, 1)));
+    }
+    r.t_sweep_outputs.push_back({t, m});
+  }
+  return absl::OkStatus();
+}
+
+absl::Status InputsStudy(const ExperimentOptions& o, Services& s, Runner& run,
+                         ExperimentResults& r) {
+  if (o.inputs_model.empty()) return absl::OkStatus();
+  RETURN_IF_ERROR(s.StartPolicyServer(
+      "inputs", ServerFlags(o, o.inputs_model, "inputs", o.capacity)));
+  RETURN_IF_ERROR(run.Prefill("inputs").status());
+  for (float t : o.t_hits) {
+    ASSIGN_OR_RETURN(Measured m,
+                     run.Measure(absl::StrFormat("keys=inputs T_hit=%.2f", t),
+                                 "inputs", CacheOptions(t, 1)));
+    r.t_sweep_inputs.push_back({t, m});
+  }
+  return s.StopPolicyServer("inputs");
+}
+
+absl::Status CapacityStudy(const ExperimentOptions& o, Services& s,
+                           Runner& run, ExperimentResults& r) {
+  for (int64_t c : o.capacities) {
+    const std::string name = absl::StrCat("cap", c);
+    RETURN_IF_ERROR(s.StartPolicyServer(name, ServerFlags(o, o.model, name, c)));
+    RETURN_IF_ERROR(run.Prefill(name).status());
+    ASSIGN_OR_RETURN(Measured m,
+                     run.Measure(absl::StrCat("capacity C=", c), name,
+                                 CacheOptions(o.t_hit, 1)));
+    r.capacity_sweep.push_back({static_cast<double>(c), m});
+    RETURN_IF_ERROR(s.StopPolicyServer(name));
+  }
+  r.capacity_sweep.push_back({static_cast<double>(o.capacity), r.table1[3]});
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+Measured Combine(std::string label, std::vector<fleet::FleetSummary> runs,
+                 const std::vector<fleet::FleetSummary>& by_task) {
+  Measured m;
+  m.label = std::move(label);
+  m.by_task = by_task;
+  for (const fleet::FleetSummary& s : runs) {
+    m.pooled.episodes += s.episodes;
+    m.pooled.successes += s.successes;
+    m.pooled.predicts += s.predicts;
+    m.pooled.hits += s.hits;
+    m.pooled.fallbacks += s.fallbacks;
+    m.pooled.nfe += s.nfe;
+    m.pooled.hit_similarity_sum += s.hit_similarity_sum;
+    m.pooled.lookups += s.lookups;
+    m.pooled.top1_similarity_sum += s.top1_similarity_sum;
+    m.pooled.encode_us += s.encode_us;
+    m.pooled.projection_us += s.projection_us;
+    m.pooled.lookup_us += s.lookup_us;
+    m.pooled.head_us += s.head_us;
+    m.pooled.total_us += s.total_us;
+    m.pooled.hit_projection_us += s.hit_projection_us;
+    m.pooled.hit_lookup_us += s.hit_lookup_us;
+    m.pooled.hit_head_us += s.hit_head_us;
+    m.sr_mean += s.success_rate() / runs.size();
+    m.hit_mean += s.hit_rate() / runs.size();
+  }
+  if (runs.size() > 1) {
+    for (const fleet::FleetSummary& s : runs) {
+      m.sr_std += std::pow(s.success_rate() - m.sr_mean, 2);
+      m.hit_std += std::pow(s.hit_rate() - m.hit_mean, 2);
+    }
+    m.sr_std = std::sqrt(m.sr_std / (runs.size() - 1));
+    m.hit_std = std::sqrt(m.hit_std / (runs.size() - 1));
+  }
+  m.runs = std::move(runs);
+  return m;
+}
+
+absl::StatusOr<ExperimentResults> RunExperiment(const ExperimentOptions& o,
+                                                std::ostream& log) {
+  const absl::Time start = absl::Now();
+  ExperimentResults r;
+  r.options = o;
+  ASSIGN_OR_RETURN(std::unique_ptr<Services> s,
+                   Services::Start({o.bin_dir, o.work_dir}));
+  RETURN_IF_ERROR(s->StartPolicyServer(
+      "main", ServerFlags(o, o.model, "outputs", o.capacity)));
+  std::vector<std::string> nfe1 = {absl::StrCat("--model=", o.model),
+                                   "--num_steps=1", "--cache=none",
+                                   absl::StrCat("--threads=", o.threads)};
+  RETURN_IF_ERROR(s->StartPolicyServer("nfe1", nfe1));
+  Runner run(o, *s, log);
+  ASSIGN_OR_RETURN(r.prefill, run.Prefill("main"));
+  RETURN_IF_ERROR(MainStudy(o, run, r));
+  RETURN_IF_ERROR(s->StopPolicyServer("nfe1"));
+  RETURN_IF_ERROR(InputsStudy(o, *s, run, r));
+  RETURN_IF_ERROR(CapacityStudy(o, *s, run, r));
+  RETURN_IF_ERROR(s->StopAll());
+  RETURN_IF_ERROR(ReplayStudy(o, s->trace_path(), "outputs", r));
+  r.seconds = absl::ToDoubleSeconds(absl::Now() - start);
+  return r;
+}
+
+}  // namespace actioncache::experiment
