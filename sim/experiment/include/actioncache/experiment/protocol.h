@@ -35,10 +35,10 @@ struct ExperimentOptions {
   int execute_steps = 5;
   int prefill_episodes = 150;
   uint64_t prefill_seed = 0;       // layouts prefill_seed ...
-  int eval_episodes = 30;          // per condition and noise seed
+  int eval_episodes = 60;          // per condition and noise seed
   uint64_t eval_seed = 100000;     // layouts eval_seed ... (disjoint)
   int noise_seeds = 3;
-  float t_hit = 0.90f;             // T_hit of the Table 1 rows
+  float t_hit = 0.85f;             // T_hit of the Table 1 rows
   std::vector<float> t_hits = {0.80f, 0.85f, 0.90f, 0.95f};
   int64_t capacity = 3000;         // live cache capacity C
   std::string policy = "lfu";      // live replacement policy
