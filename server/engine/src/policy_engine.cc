@@ -33,18 +33,26 @@ struct RowPlan {
   std::vector<float> key;
 };
 
+// Also notes when the last velocity call ended: a row's action-head time
+// runs to the call that finished it, not to when earlier rows of the same
+// iteration had been answered.
 class SamplerAdapter final : public VelocityFn {
  public:
-  SamplerAdapter(ModelBackend& m, const EncodedBatch& e) : m_(m), e_(e) {}
+  SamplerAdapter(ModelBackend& m, const EncodedBatch& e)
+      : m_(m), e_(e), last_end_(absl::Now()) {}
   absl::Status Velocity(absl::Span<const int> rows, absl::Span<const float> x,
                         absl::Span<const float> tau,
                         absl::Span<float> v) override {
-    return m_.Velocity(e_, rows, x, tau, v);
+    absl::Status s = m_.Velocity(e_, rows, x, tau, v);
+    last_end_ = absl::Now();
+    return s;
   }
+  absl::Time last_end() const { return last_end_; }
 
  private:
   ModelBackend& m_;
   const EncodedBatch& e_;
+  absl::Time last_end_;
 };
 
 // Thread-safety: Predict from any thread; batches run on worker_ only;
@@ -320,7 +328,7 @@ void PolicyEngineImpl::RunBatch(std::vector<Pending>& batch) {
   }
   SamplerAdapter velocity(model_, **encoded);
   const ModelInfo& info = model_.info();
-  const absl::Time head_start = absl::Now();
+  const absl::Time head_start = velocity.last_end();
   auto on_done = [&](size_t i, const SampleResult& r) {
     if (answered[i]) return;
     const Pending& p = batch[i];
@@ -335,7 +343,7 @@ void PolicyEngineImpl::RunBatch(std::vector<Pending>& batch) {
     out.cache.staged = !reqs[i].capture_steps.empty();
     out.timing = t;
     out.timing.queue_us = Micros(start - p.received);
-    out.timing.action_head_us = Micros(absl::Now() - head_start);
+    out.timing.action_head_us = Micros(velocity.last_end() - head_start);
     out.timing.total_us = Micros(absl::Now() - p.received);
     Count(out.cache);
     answered[i] = true;
