@@ -5,6 +5,7 @@
 
 #include "actioncache/common/splitmix64.h"
 #include "actioncache/sim/expert.h"
+#include "tasks.h"
 
 namespace actioncache::sim {
 namespace {
@@ -67,7 +68,7 @@ class EpisodeRunner {
     for (size_t i = 0;; ++i, ++step) {
       const PlannedStep& next = (*plan)[std::min(i, plan->size() - 1)];
       Joints target = next.q;
-      if (perturbed == 0 && Draw() < o_.perturb_probability) {
+      if (perturbed == 0 && UniformIn(rng_, 0, 1) < o_.perturb_probability) {
         perturbed = o_.perturb_steps;
         ++perturbations;
         for (int j = 0; j < kGripper; ++j) {
@@ -94,8 +95,6 @@ class EpisodeRunner {
   }
 
  private:
-  double Draw() { return static_cast<double>(rng_.Next() >> 11) * 0x1.0p-53; }
-
   Task& task_;
   const std::vector<Waypoint> waypoints_;
   const DemoOptions& o_;

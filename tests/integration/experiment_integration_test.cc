@@ -10,31 +10,11 @@
 
 #include "actioncache/experiment/protocol.h"
 #include "actioncache/experiment/reports.h"
-#include "actioncache/train/flow_policy.h"
 #include "support/subprocess.h"
+#include "tiny_policy.h"
 
 namespace actioncache::experiment {
 namespace {
-
-std::string TrainTinyPolicy(const std::string& dir) {
-  sim::DemoOptions d;
-  d.layouts = 2;
-  d.every = 4;
-  train::FlowPolicyConfig c;
-  c.conv_channels = 8;
-  c.cond_dim = 256;  // key_source D = 304: p * D / 2 >= 1 at p = 0.01
-  c.head_hidden = 64;
-  c.head_layers = 2;
-  train::TrainOptions o;
-  o.epochs = 2;
-  o.batch_size = 16;
-  o.inputs_key_out = dir + "/policy_inputs.pt";
-  std::ostringstream log;
-  EXPECT_TRUE(train::TrainFlowPolicy(c, sim::CollectDemos(d).samples, o,
-                                     dir + "/policy.pt", log)
-                  .ok());
-  return dir + "/policy.pt";
-}
 
 bool IsPng(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -47,8 +27,9 @@ TEST(ExperimentIntegrationTest, RunsTheProtocolAndWritesReports) {
   const std::string dir = testing::MakeTempDir("experiment_it_");
   ExperimentOptions o;
   o.bin_dir = AC_BUILD_DIR;
-  o.model = TrainTinyPolicy(dir);
+  o.model = dir + "/policy.pt";
   o.inputs_model = dir + "/policy_inputs.pt";
+  ASSERT_TRUE(testing::TrainTinyPolicy(o.model, o.inputs_model).ok());
   o.work_dir = dir + "/work";
   std::filesystem::create_directories(o.work_dir);
   o.robots = 2;

@@ -4,34 +4,18 @@
 // succeeded, aborted if not), leaving nothing pending.
 #include <gtest/gtest.h>
 
-#include <sstream>
-
 #include "absl/strings/str_cat.h"
 #include "actioncache/fleet/fleet.h"
-#include "actioncache/train/flow_policy.h"
 #include "cache_service_process.h"
+#include "tiny_policy.h"
 
 namespace actioncache::testing {
 namespace {
 
 TEST(FleetIntegrationTest, EpisodesRunAndEndInTheCache) {
   const std::string dir = MakeTempDir("fleet_it_");
-  sim::DemoOptions d;
-  d.layouts = 2;
-  d.every = 4;
-  train::FlowPolicyConfig c;
-  c.conv_channels = 8;
-  c.cond_dim = 256;  // key_source D = 304: p * D / 2 >= 1 at p = 0.01
-  c.head_hidden = 64;
-  c.head_layers = 2;
-  train::TrainOptions o;
-  o.epochs = 2;
-  o.batch_size = 16;
-  std::ostringstream log;
   const std::string model = dir + "/policy.pt";
-  ASSERT_TRUE(
-      train::TrainFlowPolicy(c, sim::CollectDemos(d).samples, o, model, log)
-          .ok());
+  ASSERT_TRUE(TrainTinyPolicy(model).ok());
 
   CacheServiceProcess cache(dir);
   ASSERT_TRUE(cache.Start().ok());

@@ -166,23 +166,7 @@ Measured Combine(std::string label, std::vector<fleet::FleetSummary> runs,
   m.label = std::move(label);
   m.by_task = by_task;
   for (const fleet::FleetSummary& s : runs) {
-    m.pooled.episodes += s.episodes;
-    m.pooled.successes += s.successes;
-    m.pooled.predicts += s.predicts;
-    m.pooled.hits += s.hits;
-    m.pooled.fallbacks += s.fallbacks;
-    m.pooled.nfe += s.nfe;
-    m.pooled.hit_similarity_sum += s.hit_similarity_sum;
-    m.pooled.lookups += s.lookups;
-    m.pooled.top1_similarity_sum += s.top1_similarity_sum;
-    m.pooled.encode_us += s.encode_us;
-    m.pooled.projection_us += s.projection_us;
-    m.pooled.lookup_us += s.lookup_us;
-    m.pooled.head_us += s.head_us;
-    m.pooled.total_us += s.total_us;
-    m.pooled.hit_projection_us += s.hit_projection_us;
-    m.pooled.hit_lookup_us += s.hit_lookup_us;
-    m.pooled.hit_head_us += s.hit_head_us;
+    m.pooled += s;
     m.sr_mean += s.success_rate() / runs.size();
     m.hit_mean += s.hit_rate() / runs.size();
   }

@@ -167,6 +167,27 @@ FleetSummary Summarise(const std::vector<EpisodeResult>& episodes,
   return s;
 }
 
+FleetSummary& FleetSummary::operator+=(const FleetSummary& o) {
+  episodes += o.episodes;
+  successes += o.successes;
+  predicts += o.predicts;
+  hits += o.hits;
+  fallbacks += o.fallbacks;
+  nfe += o.nfe;
+  lookups += o.lookups;
+  hit_similarity_sum += o.hit_similarity_sum;
+  top1_similarity_sum += o.top1_similarity_sum;
+  encode_us += o.encode_us;
+  projection_us += o.projection_us;
+  lookup_us += o.lookup_us;
+  head_us += o.head_us;
+  total_us += o.total_us;
+  hit_projection_us += o.hit_projection_us;
+  hit_lookup_us += o.hit_lookup_us;
+  hit_head_us += o.hit_head_us;
+  return *this;
+}
+
 double FleetSummary::success_rate() const {
   return episodes ? static_cast<double>(successes) / episodes : 0;
 }

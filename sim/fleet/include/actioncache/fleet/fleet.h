@@ -55,6 +55,8 @@ struct FleetSummary {
   int64_t encode_us = 0, projection_us = 0, lookup_us = 0, head_us = 0,
           total_us = 0;
   int64_t hit_projection_us = 0, hit_lookup_us = 0, hit_head_us = 0;
+  // Pools another summary's counts and sums into this one.
+  FleetSummary& operator+=(const FleetSummary& other);
   double success_rate() const;
   double hit_rate() const;
   double mean_hit_similarity() const;
