@@ -5,4 +5,5 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/build.sh train_policy
 "${BUILD_DIR:-build}/sim/train/train_policy" --out="${1:-models/demo_policy.pt}" \
-  --layouts=1200 --every=4 --epochs=10 --threads=2 --seed=0
+  --layouts=1200 --every=4 --epochs=12 --threads=2 --seed=0 \
+  --perturb_scale=0.05 --perturb_roll_scale=0.5

@@ -31,6 +31,9 @@ ABSL_FLAG(int64_t, capacity, 3000, "live cache capacity");
 ABSL_FLAG(std::string, policy, "lfu", "live replacement policy");
 ABSL_FLAG(int32_t, execute_steps, 5, "steps of each chunk executed");
 ABSL_FLAG(int32_t, threads, 1, "LibTorch threads per policy_server");
+ABSL_FLAG(int32_t, robot_nice, 10,
+          "nice value of the simulated robots' threads (0: same priority "
+          "as the servers)");
 
 namespace {
 
@@ -66,6 +69,7 @@ actioncache::experiment::ExperimentOptions OptionsFromFlags() {
   o.capacity = absl::GetFlag(FLAGS_capacity);
   o.policy = absl::GetFlag(FLAGS_policy);
   o.execute_steps = absl::GetFlag(FLAGS_execute_steps);
+  o.robot_nice = absl::GetFlag(FLAGS_robot_nice);
   o.threads = absl::GetFlag(FLAGS_threads);
   return o;
 }

@@ -22,6 +22,9 @@ ABSL_FLAG(int32_t, n_hit, -1, "N_hit override (-1: server default)");
 ABSL_FLAG(uint64_t, noise_seed, 0, "base noise seed (0: fresh noise)");
 ABSL_FLAG(std::string, run_id, "fleet", "episode id prefix");
 ABSL_FLAG(std::string, csv, "", "write one row per episode here");
+ABSL_FLAG(int32_t, robot_nice, 0,
+          "nice value of the robot threads, so the simulator yields the CPU "
+          "to servers on the same machine (0: unchanged)");
 
 namespace {
 
@@ -58,6 +61,7 @@ int main(int argc, char** argv) {
   fleet::FleetOptions o;
   o.policy_target = absl::GetFlag(FLAGS_policy_target);
   o.robots = absl::GetFlag(FLAGS_robots);
+  o.robot_nice = absl::GetFlag(FLAGS_robot_nice);
   o.episodes = absl::GetFlag(FLAGS_episodes);
   o.tasks = absl::StrSplit(absl::GetFlag(FLAGS_tasks), ',');
   o.first_seed = absl::GetFlag(FLAGS_first_seed);

@@ -72,7 +72,8 @@ class EpisodeRunner {
         perturbed = o_.perturb_steps;
         ++perturbations;
         for (int j = 0; j < kGripper; ++j) {
-          offset[j] = o_.perturb_scale * Gaussian(rng_);
+          offset[j] = (j == kRoll ? o_.perturb_roll_scale : o_.perturb_scale) *
+                      Gaussian(rng_);
         }
       }
       if (perturbed > 0) {

@@ -3,7 +3,9 @@
 // cube, drop it into the drawer, push the handle until the drawer is shut.
 // The jaws hold the cube when they close square to its faces; the expert
 // grasps at the cube's angle (mode 0) or a quarter turn from it (mode 1),
-// and the average (45 degrees) closes on the corners and slips.
+// and the average (45 degrees) closes on the corners and slips. It
+// travels with the wrist at its neutral roll and turns the jaws once above
+// the cube, where the wrist camera sees it.
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
@@ -79,8 +81,11 @@ class DrawerTask final : public Task {
     }
     const double open = kGripperOpen, shut = kGripperClosed;
     const double handle_x = front_ - opening_ - 0.004;
+    // As in pick_place: travel at the neutral roll, turn above the cube.
+    const double neutral = HomeJoints()[kRoll];
     return {
-        {{cube.x, cube.y, kCruise}, roll, open, 0},
+        {{cube.x, cube.y, kCruise}, neutral, open, 0},
+        {{cube.x, cube.y, kCruise}, roll, open, TurnSteps(neutral, roll)},
         {{cube.x, cube.y, 0.01}, roll, open, 0},
         {{cube.x, cube.y, 0.01}, roll, shut, 12},
         {{cube.x, cube.y, kCruise}, roll, shut, 0},

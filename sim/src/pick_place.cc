@@ -3,7 +3,9 @@
 // they close across its narrow side. The expert grasps with the grasp
 // yaw at the block's angle + 90 degrees (mode 0) or - 90 degrees (mode 1),
 // the same grasp for a symmetric gripper but two wrist rolls half a turn
-// apart; their average closes the jaws along the block and slips.
+// apart; their average closes the jaws along the block and slips. It
+// travels with the wrist at its neutral roll and turns the jaws once above
+// the block.
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
@@ -67,8 +69,12 @@ class PickPlaceTask final : public Task {
       roll = WrapAngle(roll + M_PI);
     }
     const double open = kGripperOpen, shut = kGripperClosed;
+    // Travel with the wrist at its neutral roll, then turn the jaws above
+    // the block, where the wrist camera sees it.
+    const double neutral = HomeJoints()[kRoll];
     return {
-        {{block.x, block.y, kCruise}, roll, open, 0},
+        {{block.x, block.y, kCruise}, neutral, open, 0},
+        {{block.x, block.y, kCruise}, roll, open, TurnSteps(neutral, roll)},
         {{block.x, block.y, 0.012}, roll, open, 0},
         {{block.x, block.y, 0.012}, roll, shut, 12},
         {{block.x, block.y, kCruise}, roll, shut, 0},

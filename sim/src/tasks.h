@@ -2,6 +2,7 @@
 #ifndef ACTIONCACHE_SIM_SRC_TASKS_H_
 #define ACTIONCACHE_SIM_SRC_TASKS_H_
 
+#include <cmath>
 #include <memory>
 
 #include "actioncache/common/splitmix64.h"
@@ -30,6 +31,12 @@ bool GraspHolds(const GraspRule& rule, const ArmPose& pose, const Body& body);
 
 // A held body follows the tip, hanging `below` it (never under the table).
 void CarryWith(const ArmPose& pose, double below, Body& body);
+
+// Steps the wrist takes to turn from roll `from` to `to` at full speed,
+// the hold of a waypoint that only turns the jaws.
+inline int TurnSteps(double from, double to) {
+  return static_cast<int>(std::ceil(std::abs(to - from) / kMaxJointStep)) + 1;
+}
 
 // Uniform double in [lo, hi).
 inline double UniformIn(SplitMix64& rng, double lo, double hi) {

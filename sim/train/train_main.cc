@@ -19,6 +19,7 @@ ABSL_FLAG(int32_t, every, 1, "keep one demo step in this many");
 ABSL_FLAG(double, perturb_probability, 0.04,
           "chance per demo step of pushing the expert off its plan (0: none)");
 ABSL_FLAG(double, perturb_scale, 0.04, "size of a push, rad per joint");
+ABSL_FLAG(double, perturb_roll_scale, 0.04, "size of a push of the wrist roll, rad");
 ABSL_FLAG(int32_t, epochs, 20, "training epochs");
 ABSL_FLAG(int32_t, batch, 64, "batch size");
 ABSL_FLAG(double, lr, 1e-3, "Adam learning rate");
@@ -57,6 +58,7 @@ int main(int argc, char** argv) {
   d.every = absl::GetFlag(FLAGS_every);
   d.perturb_probability = absl::GetFlag(FLAGS_perturb_probability);
   d.perturb_scale = absl::GetFlag(FLAGS_perturb_scale);
+  d.perturb_roll_scale = absl::GetFlag(FLAGS_perturb_roll_scale);
   const absl::Time start = absl::Now();
   sim::DemoSet demos = sim::CollectDemos(d);
   std::cout << "demonstrations: " << demos.successes << "/" << demos.episodes

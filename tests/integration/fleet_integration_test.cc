@@ -3,6 +3,9 @@
 // through them. Every episode must end in the cache (committed if it
 // succeeded, aborted if not), leaving nothing pending.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
 
 #include "absl/strings/str_cat.h"
 #include "actioncache/fleet/fleet.h"
@@ -30,7 +33,13 @@ TEST(FleetIntegrationTest, EpisodesRunAndEndInTheCache) {
   f.policy_target = policy.target();
   f.robots = 2;
   f.episodes = 6;
+  f.robot_nice = 5;  // robots yield the CPU to the servers
+  const auto tid = static_cast<id_t>(syscall(SYS_gettid));
+  const int nice_before = getpriority(PRIO_PROCESS, tid);
   auto episodes = fleet::RunFleet(f);
+  // Only the robot threads were lowered: processes this thread starts
+  // later (servers) keep its priority.
+  EXPECT_EQ(getpriority(PRIO_PROCESS, tid), nice_before);
   ASSERT_TRUE(episodes.ok()) << episodes.status();
   ASSERT_EQ(episodes->size(), 6u);
   int successes = 0;

@@ -100,6 +100,44 @@ TEST_P(ExpertTest, EitherModeSucceedsTheirAverageFails) {
 INSTANTIATE_TEST_SUITE_P(AllTasks, ExpertTest,
                          ::testing::ValuesIn(TaskNames()));
 
+// The grasping experts travel with the wrist at its neutral roll and turn
+// the jaws only once above the object, before descending to it.
+class TurnAboveTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(TurnAboveTest, RollStaysNeutralUntilAboveTheObject) {
+  auto task = MakeTask(GetParam());
+  ASSERT_TRUE(task);
+  int turns = 0;
+  for (int seed = 0; seed < 10; ++seed) {
+    for (int mode : {0, 1}) {
+      task->Reset(seed);
+      const std::vector<Waypoint> w = task->ExpertWaypoints(mode);
+      const Vec3 above = w[0].tip;
+      auto plan = PlanThrough(task->scene().joints, w);
+      ASSERT_TRUE(plan.ok()) << plan.status();
+      Joints q = task->scene().joints;
+      bool turned = false;
+      for (size_t i = 0; i < plan->size() && !turned; ++i) {
+        const Joints next = MoveToward(q, (*plan)[i]);
+        const ArmPose p = ForwardKinematics(next);
+        const double off = std::hypot(p.tip.x - above.x, p.tip.y - above.y);
+        if (next[kRoll] != HomeJoints()[kRoll]) {
+          EXPECT_LT(off, 1e-3) << "turning before reaching the object";
+          EXPECT_NEAR(p.tip.z, above.z, 1e-3) << "turning while descending";
+          turned = true;
+        }
+        q = next;
+      }
+      turns += turned;
+      EXPECT_EQ(w[2].roll, w[1].roll);  // descends with the turned jaws
+    }
+  }
+  EXPECT_GE(turns, 18);  // nearly every layout needs a turn
+}
+
+INSTANTIATE_TEST_SUITE_P(GraspingTasks, TurnAboveTest,
+                         ::testing::Values("pick_place", "drawer"));
+
 TEST(PickPlaceTest, JawsAlongTheBlockDoNotHoldIt) {
   auto task = MakeTask("pick_place");
   task->Reset(11);

@@ -63,7 +63,9 @@ TEST(TrainerTest, TinyPolicyLearnsAndServes) {
   EXPECT_EQ(info.action_dim, 6);
   EXPECT_EQ(info.num_steps, 10);
   EXPECT_EQ(info.observation_spec.size(), 3u);
-  EXPECT_EQ(info.key_source_dim, 2 * 3 * 8 + 32);  // keypoints, pooled, c
+  // Per camera and map: keypoint x, y, two elongation terms and the
+  // pooled feature; then the condition c.
+  EXPECT_EQ(info.key_source_dim, 2 * 5 * 8 + 32);
   const engine::Observation obs = ToEngine(demos.samples[0].observation);
   ASSERT_TRUE(engine::ValidateObservation(info, obs).ok());
   const engine::Observation* batch[] = {&obs};

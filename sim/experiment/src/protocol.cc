@@ -92,6 +92,7 @@ class Runner {
     f.episodes = episodes;
     f.first_seed = seed;
     f.execute_steps = o_.execute_steps;
+    f.robot_nice = o_.robot_nice;
     f.predict = p;
     f.noise_seed = noise_seed;
     f.run_id = absl::StrCat(server, "-run", ++runs_);

@@ -1,5 +1,9 @@
 #include "actioncache/fleet/fleet.h"
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <atomic>
 #include <cstring>
 #include <thread>
@@ -108,6 +112,14 @@ absl::StatusOr<EpisodeResult> RunEpisode(client::PolicyClient& policy,
   return e;
 }
 
+// Lowers the calling thread's CPU priority (Linux: nice is per thread).
+// Raising it would need privileges, so values <= 0 are left alone.
+void LowerThreadPriority(int nice) {
+  if (nice <= 0) return;
+  const auto tid = static_cast<id_t>(syscall(SYS_gettid));
+  setpriority(PRIO_PROCESS, tid, nice);
+}
+
 }  // namespace
 
 absl::StatusOr<std::vector<EpisodeResult>> RunFleet(const FleetOptions& o) {
@@ -118,6 +130,7 @@ absl::StatusOr<std::vector<EpisodeResult>> RunFleet(const FleetOptions& o) {
   std::vector<std::thread> robots;
   for (int r = 0; r < o.robots; ++r) {
     robots.emplace_back([&, r] {
+      LowerThreadPriority(o.robot_nice);
       client::PolicyClientOptions po;
       po.channel.target = o.policy_target;
       po.predict_timeout = absl::Seconds(30);

@@ -92,7 +92,10 @@ torch::jit::Module Build(const FlowPolicyConfig& c,
   }
   AddGrid(m, (c.image_size + 3) / 4);
   m.register_parameter("kp_gain", torch::full({1}, 10.0), false);
-  const int64_t feat = 2 * (3 * ch);  // per camera: x, y per map + pooled
+  m.register_parameter("shape_gain", torch::full({1}, 2.0), false);
+  // Per camera and map: keypoint x, y, the elongation (sxx - syy, sxy) of
+  // a softer map; plus the pooled features.
+  const int64_t feat = 2 * (5 * ch);
   AddLinear(m, "e1", feat + kJoints + static_cast<int64_t>(vocab.size()),
             c.cond_dim);
   AddLinear(m, "e2", c.cond_dim, c.cond_dim);

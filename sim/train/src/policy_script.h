@@ -9,8 +9,10 @@
 // can pick out the named object), then one conv read out as
 // spatial-softmax keypoints (expected x, y of each channel, sub-cell
 // precise; a learned gain, starting high, keeps the maps from staying
-// flat) next to the globally pooled features; the head sees the noisy
-// chunk relative to the current joint state.
+// flat), the elongation of each map under a softer gain (the second
+// moments sxx - syy and sxy: which way a block lies), and the globally
+// pooled features; the head sees the noisy chunk relative to the current
+// joint state.
 #ifndef ACTIONCACHE_TRAIN_SRC_POLICY_SCRIPT_H_
 #define ACTIONCACHE_TRAIN_SRC_POLICY_SCRIPT_H_
 
@@ -27,11 +29,18 @@ def camera(self, img: Tensor, film: Tensor, w1: Tensor, b1: Tensor,
     gamma, beta = film.unsqueeze(2).unsqueeze(3).chunk(2, 1)
     x = torch.relu(x * (1.0 + gamma) + beta)
     pooled = x.mean([2, 3])
-    m = torch.conv2d(x, w3, b3, [1, 1], [1, 1]) * self.kp_gain
-    p = torch.softmax(m.reshape(m.shape[0], m.shape[1], -1), 2)
+    m = torch.conv2d(x, w3, b3, [1, 1], [1, 1])
+    m = m.reshape(m.shape[0], m.shape[1], -1)
+    p = torch.softmax(m * self.kp_gain, 2)
     kx = (p * self.grid_x).sum(2)
     ky = (p * self.grid_y).sum(2)
-    return torch.cat([kx, ky, pooled], 1)
+    q = torch.softmax(m * self.shape_gain, 2)
+    qx = (q * self.grid_x).sum(2)
+    qy = (q * self.grid_y).sum(2)
+    sxx = (q * self.grid_x * self.grid_x).sum(2) - qx * qx
+    syy = (q * self.grid_y * self.grid_y).sum(2) - qy * qy
+    sxy = (q * self.grid_x * self.grid_y).sum(2) - qx * qy
+    return torch.cat([kx, ky, 10.0 * (sxx - syy), 20.0 * sxy, pooled], 1)
 
 def features(self, overhead: Tensor, wrist: Tensor, state: Tensor,
              words: Tensor) -> Dict[str, Tensor]:

@@ -34,6 +34,10 @@ struct DemoOptions {
   double perturb_probability = 0.04;
   int perturb_steps = 6;
   double perturb_scale = 0.04;
+  // The wrist roll's push, larger: its target comes from the scene (the
+  // object's angle), and small pushes would let a policy read it off the
+  // joint state instead of the images.
+  double perturb_roll_scale = 0.04;
 };
 
 struct DemoSet {

@@ -33,6 +33,10 @@ struct ExperimentOptions {
   std::string work_dir = "eval_work";
   int robots = 8;                  // K
   int execute_steps = 5;
+  // The simulated robots share the servers' cores here; real robots are
+  // other machines. Their threads run at this nice value so the servers'
+  // latencies are the servers' own (FleetOptions::robot_nice).
+  int robot_nice = 10;
   int prefill_episodes = 150;
   uint64_t prefill_seed = 0;       // layouts prefill_seed ...
   int eval_episodes = 60;          // per condition and noise seed

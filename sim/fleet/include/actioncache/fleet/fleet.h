@@ -29,6 +29,10 @@ struct FleetOptions {
   v1::PredictOptions predict;     // bypass, read-only, T_hit, N_hit
   uint64_t noise_seed = 0;        // 0: fresh noise per call
   std::string run_id = "fleet";   // prefix of episode ids
+  // Nice value of the robot threads (0: unchanged). Real robots are other
+  // machines; when simulated ones share the servers' cores, a positive
+  // value keeps their rendering from delaying the servers' threads.
+  int robot_nice = 0;
 };
 
 struct EpisodeResult {

@@ -4,7 +4,8 @@
 // (DESIGN section 3), so policy_server serves it like any other model.
 //
 //   encoder   two cameras (uint8 [S, S, 3]) -> 2 strided convs and a
-//             spatial-softmax keypoint conv each, plus pooled features;
+//             spatial-softmax keypoint conv each (keypoints and the
+//             maps' elongation), plus pooled features;
 //             [features, joint state, bag of instruction words] -> MLP
 //             -> condition c; key_source = [camera features, c]
 //   head      denoise(x, tau, c) = state + MLP over [x - state (H x 6), c,
