@@ -65,19 +65,30 @@ class EpisodeRunner {
     std::vector<DemoSample> samples;
     Joints offset{};
     int perturbed = 0, step = 0;
+    size_t heading_for = 0;  // waypoint the last executed step headed for
     for (size_t i = 0;; ++i, ++step) {
       const PlannedStep& next = (*plan)[std::min(i, plan->size() - 1)];
       Joints target = next.q;
-      if (perturbed == 0 && UniformIn(rng_, 0, 1) < o_.perturb_probability) {
-        perturbed = o_.perturb_steps;
-        ++perturbations;
-        for (int j = 0; j < kGripper; ++j) {
-          offset[j] = (j == kRoll ? o_.perturb_roll_scale : o_.perturb_scale) *
-                      Gaussian(rng_);
+      // With hold_jaws_in_pushes, pushes start only while the jaws are
+      // still (a push while they open or close grasps or drops at random)
+      // and hold them as they are.
+      const double jaws = task_.scene().joints[kGripper];
+      const bool jaws_still = std::abs(target[kGripper] - jaws) < 1e-6;
+      if (perturbed == 0 && (jaws_still || !o_.hold_jaws_in_pushes)) {
+        const bool arrived =
+            next.waypoint > heading_for && jaws > 0.3 && jaws_still;
+        if (arrived && o_.arrival_push_probability > 0 &&
+            UniformIn(rng_, 0, 1) < o_.arrival_push_probability) {
+          perturbed = StartPush(o_.arrival_push_scale, offset);
+        } else if (UniformIn(rng_, 0, 1) < o_.perturb_probability) {
+          perturbed = StartPush(o_.perturb_scale, offset);
         }
+        perturbations += perturbed > 0;
       }
+      heading_for = next.waypoint;
       if (perturbed > 0) {
         for (int j = 0; j < kGripper; ++j) target[j] += offset[j];
+        if (o_.hold_jaws_in_pushes) target[kGripper] = offset[kGripper];
       } else if (step % o_.every == 0) {
         samples.push_back({Observe(task_, o_.image_size),
                            Chunk(*plan, i, o_.horizon)});
@@ -96,6 +107,17 @@ class EpisodeRunner {
   }
 
  private:
+  // Draws a push of `scale` rad per arm joint (the roll's own scale) into
+  // `offset`, whose gripper entry is the opening the jaws hold meanwhile;
+  // returns its length in steps.
+  int StartPush(double scale, Joints& offset) {
+    for (int j = 0; j < kGripper; ++j) {
+      offset[j] = (j == kRoll ? o_.perturb_roll_scale : scale) * Gaussian(rng_);
+    }
+    offset[kGripper] = task_.scene().joints[kGripper];  // held, not offset
+    return o_.perturb_steps;
+  }
+
   Task& task_;
   const std::vector<Waypoint> waypoints_;
   const DemoOptions& o_;

@@ -20,6 +20,12 @@ ABSL_FLAG(double, perturb_probability, 0.04,
           "chance per demo step of pushing the expert off its plan (0: none)");
 ABSL_FLAG(double, perturb_scale, 0.04, "size of a push, rad per joint");
 ABSL_FLAG(double, perturb_roll_scale, 0.04, "size of a push of the wrist roll, rad");
+ABSL_FLAG(double, arrival_push_probability, 0,
+          "chance of a push as the expert reaches each waypoint");
+ABSL_FLAG(double, arrival_push_scale, 0.08,
+          "size of a push on arrival, rad per joint");
+ABSL_FLAG(bool, hold_jaws_in_pushes, false,
+          "push the expert only while its jaws are still, holding them");
 ABSL_FLAG(int32_t, epochs, 20, "training epochs");
 ABSL_FLAG(int32_t, batch, 64, "batch size");
 ABSL_FLAG(double, lr, 1e-3, "Adam learning rate");
@@ -59,6 +65,9 @@ int main(int argc, char** argv) {
   d.perturb_probability = absl::GetFlag(FLAGS_perturb_probability);
   d.perturb_scale = absl::GetFlag(FLAGS_perturb_scale);
   d.perturb_roll_scale = absl::GetFlag(FLAGS_perturb_roll_scale);
+  d.arrival_push_probability = absl::GetFlag(FLAGS_arrival_push_probability);
+  d.arrival_push_scale = absl::GetFlag(FLAGS_arrival_push_scale);
+  d.hold_jaws_in_pushes = absl::GetFlag(FLAGS_hold_jaws_in_pushes);
   const absl::Time start = absl::Now();
   sim::DemoSet demos = sim::CollectDemos(d);
   std::cout << "demonstrations: " << demos.successes << "/" << demos.episodes

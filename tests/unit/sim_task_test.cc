@@ -213,5 +213,34 @@ TEST(DemosTest, PushedExpertRecoversAndKeepsOnlyItsOwnSteps) {
   EXPECT_NE(a.samples.size(), b.samples.size());
 }
 
+TEST(DemosTest, PushesNeverGraspOrDropAtRandom) {
+  // Pushes that start only while the jaws are still and hold them leave
+  // the grasps to the replanned expert, even frequent large ones.
+  DemoOptions o;
+  o.tasks = {"pick_place"};
+  o.layouts = 20;
+  o.perturb_probability = 0.1;
+  o.perturb_roll_scale = 0.5;
+  o.hold_jaws_in_pushes = true;
+  const DemoSet d = CollectDemos(o);
+  EXPECT_GT(d.perturbations, 100);
+  EXPECT_GE(d.successes, d.episodes - 1);
+}
+
+TEST(DemosTest, ArrivalPushesComeOnlyWhileReachingWithOpenJaws) {
+  DemoOptions o;
+  o.layouts = 10;
+  o.perturb_probability = 0;
+  o.arrival_push_probability = 1;
+  o.tasks = {"press_button"};  // the jaws stay shut on the way to a button
+  EXPECT_EQ(CollectDemos(o).perturbations, 0);
+  o.hold_jaws_in_pushes = true;
+  o.tasks = {"pick_place"};  // above the block, and turned there
+  const DemoSet d = CollectDemos(o);
+  EXPECT_GE(d.perturbations, d.episodes);
+  EXPECT_LE(d.perturbations, 2 * d.episodes);
+  EXPECT_GE(d.successes, d.episodes - 1);
+}
+
 }  // namespace
 }  // namespace actioncache::sim

@@ -4,7 +4,9 @@
 // robot observed and the next H joint targets the expert commanded.
 // Against covariate shift, the expert is now and then pushed off its plan
 // for a few steps and replans from there; the pushed steps are not kept,
-// the recovery is (noise injection in the manner of DART).
+// the recovery is (noise injection in the manner of DART). Pushes come at
+// random steps and, optionally, as the arm reaches a waypoint on its way
+// to an object.
 #ifndef ACTIONCACHE_SIM_DEMOS_H_
 #define ACTIONCACHE_SIM_DEMOS_H_
 
@@ -38,6 +40,15 @@ struct DemoOptions {
   // object's angle), and small pushes would let a policy read it off the
   // joint state instead of the images.
   double perturb_roll_scale = 0.04;
+  // Chance of a push as the arm, jaws open and still, reaches each
+  // waypoint on its way to an object (above it, turned above it), where a
+  // policy's small errors matter most, and its size (rad per arm joint;
+  // the roll's is perturb_roll_scale).
+  double arrival_push_probability = 0;
+  double arrival_push_scale = 0.08;
+  // Pushes only while the jaws are still, holding them meanwhile, so that
+  // no push makes the expert grasp or drop at random.
+  bool hold_jaws_in_pushes = false;
 };
 
 struct DemoSet {
