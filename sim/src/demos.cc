@@ -76,7 +76,8 @@ class EpisodeRunner {
       const bool jaws_still = std::abs(target[kGripper] - jaws) < 1e-6;
       if (perturbed == 0 && (jaws_still || !o_.hold_jaws_in_pushes)) {
         const bool arrived =
-            next.waypoint > heading_for && jaws > 0.3 && jaws_still;
+            next.waypoint > heading_for && !JawsClosed(task_.scene().joints) &&
+            jaws_still;
         if (arrived && o_.arrival_push_probability > 0 &&
             UniformIn(rng_, 0, 1) < o_.arrival_push_probability) {
           perturbed = StartPush(o_.arrival_push_scale, offset);

@@ -51,10 +51,10 @@ class DrawerTask final : public Task {
 
   StepResult Step(const Joints& targets) override {
     ++steps_;
-    const bool was_closed = scene_.joints[kGripper] < 0.3;
+    const bool was_closed = JawsClosed(scene_.joints);
     scene_.joints = MoveToward(scene_.joints, targets);
     const ArmPose pose = ForwardKinematics(scene_.joints);
-    const bool closed = scene_.joints[kGripper] < 0.3;
+    const bool closed = JawsClosed(scene_.joints);
     if (StepResult r = Collisions(pose); r.done) return r;
     if (closed && !was_closed && !held_) TryGrasp(pose);
     if (held_) Carry(pose);

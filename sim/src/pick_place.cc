@@ -44,10 +44,10 @@ class PickPlaceTask final : public Task {
 
   StepResult Step(const Joints& targets) override {
     ++steps_;
-    const bool was_closed = scene_.joints[kGripper] < 0.3;
+    const bool was_closed = JawsClosed(scene_.joints);
     scene_.joints = MoveToward(scene_.joints, targets);
     const ArmPose pose = ForwardKinematics(scene_.joints);
-    const bool closed = scene_.joints[kGripper] < 0.3;
+    const bool closed = JawsClosed(scene_.joints);
     if (closed && !was_closed && held_ < 0) TryGrasp(pose);
     if (held_ >= 0) Carry(pose);
     if (!closed && held_ >= 0) {
