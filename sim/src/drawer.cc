@@ -86,16 +86,16 @@ class DrawerTask final : public Task {
     return {
         {{cube.x, cube.y, kCruise}, neutral, open, 0},
         {{cube.x, cube.y, kCruise}, roll, open, TurnSteps(neutral, roll)},
-        {{cube.x, cube.y, 0.01}, roll, open, 0},
-        {{cube.x, cube.y, 0.01}, roll, shut, 12},
+        {{cube.x, cube.y, 0.01}, roll, open, 0, kSpotReach},
+        {{cube.x, cube.y, 0.01}, roll, shut, 12, kSpotReach},
         {{cube.x, cube.y, kCruise}, roll, shut, 0},
         {{tray.x, tray.y, kCruise}, roll, shut, 0},
-        {{tray.x, tray.y, 0.05}, roll, shut, 0},
-        {{tray.x, tray.y, 0.05}, roll, open, 12},
+        {{tray.x, tray.y, 0.05}, roll, shut, 0, kSpotReach},
+        {{tray.x, tray.y, 0.05}, roll, open, 12, kSpotReach},
         {{tray.x, tray.y, kCruise}, 0, shut, 0},
         {{handle_x - 0.04, tray.y, kCruise}, 0, shut, 0},
         {{handle_x - 0.04, tray.y, 0.025}, 0, shut, 0},
-        {{front_ - 0.008, tray.y, 0.025}, 0, shut, 0},
+        {{front_ - 0.008, tray.y, 0.025}, 0, shut, 0, kShut / 2},
         {{front_ - 0.03, tray.y, kCruise}, 0, shut, 4},
     };
   }

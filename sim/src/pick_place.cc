@@ -75,12 +75,12 @@ class PickPlaceTask final : public Task {
     return {
         {{block.x, block.y, kCruise}, neutral, open, 0},
         {{block.x, block.y, kCruise}, roll, open, TurnSteps(neutral, roll)},
-        {{block.x, block.y, 0.012}, roll, open, 0},
-        {{block.x, block.y, 0.012}, roll, shut, 12},
+        {{block.x, block.y, 0.012}, roll, open, 0, kSpotReach},
+        {{block.x, block.y, 0.012}, roll, shut, 12, kSpotReach},
         {{block.x, block.y, kCruise}, roll, shut, 0},
         {{pad.x, pad.y, kCruise}, roll, shut, 0},
-        {{pad.x, pad.y, 0.035}, roll, shut, 0},
-        {{pad.x, pad.y, 0.035}, roll, open, 12},
+        {{pad.x, pad.y, 0.035}, roll, shut, 0, kSpotReach},
+        {{pad.x, pad.y, 0.035}, roll, open, 12, kSpotReach},
     };
   }
 

@@ -53,7 +53,8 @@ class PressButtonTask final : public Task {
     Waypoint pass{{post.x + side * kPass * ax, post.y + side * kPass * ay,
                    kCruise}, 0, kGripperClosed};
     Waypoint above{{button.x, button.y, kCruise - 0.02}, 0, kGripperClosed};
-    Waypoint press{{button.x, button.y, 0.004}, 0, kGripperClosed};
+    Waypoint press{{button.x, button.y, 0.004}, 0, kGripperClosed, 0,
+                   kSpotReach};
     return {pass, above, press, press};
   }
 

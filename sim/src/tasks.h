@@ -14,6 +14,9 @@ std::unique_ptr<Task> NewPressButtonTask();
 std::unique_ptr<Task> NewPickPlaceTask();
 std::unique_ptr<Task> NewDrawerTask();
 
+// Waypoint::reach of the spots where the jaws grasp or let go.
+inline constexpr double kSpotReach = 0.01;
+
 // Angle wrapped to (-pi, pi].
 double WrapAngle(double a);
 

@@ -6,6 +6,13 @@ target_include_directories(ac_trainer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
 target_link_libraries(ac_trainer PUBLIC ac_sim absl::status absl::statusor
   PRIVATE ${TORCH_LIBRARIES} absl::strings absl::str_format)
 
+# ac_corrections: a trained policy runs the tasks in process through the
+# engine and the expert labels what it visits (DAgger). No LibTorch headers.
+add_library(ac_corrections src/corrections.cc)
+target_include_directories(ac_corrections PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(ac_corrections PUBLIC ac_sim ac_engine PRIVATE absl::strings)
+
 add_executable(train_policy train_main.cc)
-target_link_libraries(train_policy PRIVATE ac_trainer absl::flags
-  absl::flags_parse absl::flags_usage absl::strings absl::time)
+target_link_libraries(train_policy PRIVATE ac_trainer ac_corrections
+  ac_engine_torch absl::flags absl::flags_parse absl::flags_usage absl::strings
+  absl::time)

@@ -4,10 +4,13 @@
 #include <iostream>
 
 #include "absl/flags/flag.h"
+#include "absl/status/status.h"
 #include "absl/strings/str_split.h"
 #include "absl/time/clock.h"
 #include "actioncache/common/program_flags.h"
+#include "actioncache/engine/torchscript_backend.h"
 #include "actioncache/sim/demos.h"
+#include "actioncache/train/corrections.h"
 #include "actioncache/train/flow_policy.h"
 
 ABSL_FLAG(std::string, out, "demo_policy.pt", "TorchScript file to write");
@@ -39,10 +42,62 @@ ABSL_FLAG(bool, save_every_epoch, true,
           "rewrite --out after every epoch (a usable policy while training)");
 ABSL_FLAG(std::string, inputs_key_out, "",
           "also save the weights with keys from the encoder's inputs here");
+ABSL_FLAG(std::string, init_from, "",
+          "start from this trained policy's weights (fine-tuning)");
+ABSL_FLAG(std::string, correct_with, "",
+          "also train on corrections: run these policies (comma-separated) "
+          "on the training layouts and label the states they visit with "
+          "the expert (DAgger)");
+ABSL_FLAG(int32_t, correction_layouts, 200,
+          "layouts per task the --correct_with policy runs (seeds from "
+          "--first_seed)");
+ABSL_FLAG(int32_t, correction_every, 2, "label one visited step in this many");
+ABSL_FLAG(uint64_t, correction_noise_seed, 0,
+          "noise seed of the first --correct_with policy's samples (the "
+          "next ones take the seeds after it)");
 ABSL_FLAG(int32_t, conv_channels, 32, "encoder conv channels");
 ABSL_FLAG(int32_t, cond_dim, 256, "condition size");
 ABSL_FLAG(int32_t, head_hidden, 1024, "action head width");
 ABSL_FLAG(int32_t, head_layers, 3, "action head hidden layers");
+
+namespace {
+
+// Runs each --correct_with policy on the demonstrations' layouts and adds
+// the states it visits, labelled by the expert, to `samples`.
+absl::Status AddCorrections(const actioncache::sim::DemoOptions& d,
+                            std::vector<actioncache::sim::DemoSample>& samples) {
+  namespace engine = actioncache::engine;
+  namespace train = actioncache::train;
+  uint64_t round = 0;
+  for (absl::string_view path :
+       absl::StrSplit(absl::GetFlag(FLAGS_correct_with), ',')) {
+    const absl::Time start = absl::Now();
+    auto policy = engine::LoadTorchScriptModel(
+        {std::string(path), "cpu", absl::GetFlag(FLAGS_threads)});
+    if (!policy.ok()) return policy.status();
+    train::CorrectionOptions o;
+    o.tasks = d.tasks;
+    o.first_seed = d.first_seed;
+    o.layouts = absl::GetFlag(FLAGS_correction_layouts);
+    o.every = absl::GetFlag(FLAGS_correction_every);
+    o.noise_seed = absl::GetFlag(FLAGS_correction_noise_seed) + round++;
+    auto n = train::CollectCorrections(**policy, o);
+    if (!n.ok()) return n.status();
+    std::cout << "corrections: " << path << " succeeded in " << n->successes
+              << "/" << n->episodes << " episodes (";
+    for (const auto& [task, successes] : n->successes_by_task) {
+      std::cout << task << " " << successes << ", ";
+    }
+    std::cout << "of " << o.layouts << " each), " << n->samples.size()
+              << " states labelled ("
+              << absl::FormatDuration(absl::Now() - start) << ")" << std::endl;
+    samples.insert(samples.end(), std::make_move_iterator(n->samples.begin()),
+                   std::make_move_iterator(n->samples.end()));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   actioncache::ParseProgramFlags(
@@ -74,6 +129,13 @@ int main(int argc, char** argv) {
             << " expert episodes succeeded, " << demos.samples.size()
             << " samples, " << demos.perturbations << " pushes ("
             << absl::FormatDuration(absl::Now() - start) << ")" << std::endl;
+  if (!absl::GetFlag(FLAGS_correct_with).empty()) {
+    const absl::Status s = AddCorrections(d, demos.samples);
+    if (!s.ok()) {
+      std::cerr << s << "\n";
+      return 1;
+    }
+  }
   train::FlowPolicyConfig c;
   c.conv_channels = absl::GetFlag(FLAGS_conv_channels);
   c.cond_dim = absl::GetFlag(FLAGS_cond_dim);
@@ -89,6 +151,7 @@ int main(int argc, char** argv) {
   o.noise_samples = absl::GetFlag(FLAGS_noise_samples);
   o.save_every_epoch = absl::GetFlag(FLAGS_save_every_epoch);
   o.inputs_key_out = absl::GetFlag(FLAGS_inputs_key_out);
+  o.init_from = absl::GetFlag(FLAGS_init_from);
   auto report = train::TrainFlowPolicy(c, demos.samples, o,
                                        absl::GetFlag(FLAGS_out), std::cout);
   if (!report.ok()) {

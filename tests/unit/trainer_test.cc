@@ -8,27 +8,10 @@
 #include <sstream>
 
 #include "actioncache/engine/torchscript_backend.h"
+#include "actioncache/train/corrections.h"
 
 namespace actioncache::train {
 namespace {
-
-engine::Observation ToEngine(const sim::SimObservation& o) {
-  engine::Observation e;
-  for (const auto& [name, image] :
-       {std::pair<const char*, const sim::Image*>{"overhead", &o.overhead},
-        {"wrist", &o.wrist}}) {
-    e.tensors[name] = engine::HostTensor{
-        engine::DType::kUInt8,
-        {image->height, image->width, 3},
-        std::string(image->rgb.begin(), image->rgb.end())};
-  }
-  e.tensors["state"] = engine::HostTensor{
-      engine::DType::kFloat32, {sim::kNumJoints},
-      std::string(reinterpret_cast<const char*>(o.state.data()),
-                  o.state.size() * sizeof(float))};
-  e.instruction = o.instruction;
-  return e;
-}
 
 TEST(TrainerTest, TinyPolicyLearnsAndServes) {
   sim::DemoOptions d;
@@ -66,7 +49,7 @@ TEST(TrainerTest, TinyPolicyLearnsAndServes) {
   // Per camera and map: keypoint x, y, two elongation terms and the
   // pooled feature; then the condition c.
   EXPECT_EQ(info.key_source_dim, 2 * 5 * 8 + 32);
-  const engine::Observation obs = ToEngine(demos.samples[0].observation);
+  const engine::Observation obs = ToEngineObservation(demos.samples[0].observation);
   ASSERT_TRUE(engine::ValidateObservation(info, obs).ok());
   const engine::Observation* batch[] = {&obs};
   auto encoded = (*model)->Encode(batch);

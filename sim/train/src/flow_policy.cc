@@ -148,6 +148,27 @@ FlowPolicyConfig ConfigOf(const torch::jit::Module& m,
   return c;
 }
 
+// A fresh policy of `c`'s shape holding the weights saved at `path`, whose
+// vocabulary replaces `vocab`.
+absl::StatusOr<torch::jit::Module> StartFrom(const std::string& path,
+                                             const FlowPolicyConfig& c,
+                                             std::vector<std::string>& vocab) {
+  torch::jit::Module saved = torch::jit::load(path);
+  const FlowPolicyConfig s = ConfigOf(saved, vocab);
+  if (s.horizon != c.horizon || s.image_size != c.image_size ||
+      s.conv_channels != c.conv_channels || s.cond_dim != c.cond_dim ||
+      s.head_hidden != c.head_hidden || s.head_layers != c.head_layers) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(path, " was built with another configuration"));
+  }
+  torch::jit::Module m = Build(c, vocab, KeySource::kEncoderOutputs);
+  torch::NoGradGuard no_grad;
+  for (const auto& p : saved.named_parameters()) {
+    m.attr(p.name).toTensor().copy_(p.value);
+  }
+  return m;
+}
+
 // Bag of instruction words, as the model's words() computes it.
 std::vector<float> Words(const std::string& instruction,
                          const std::vector<std::string>& vocab) {
@@ -313,9 +334,14 @@ absl::StatusOr<TrainReport> TrainFlowPolicy(
   try {
     torch::manual_seed(o.seed);
     at::set_num_threads(std::max(1, o.threads));
-    const std::vector<std::string> vocab =
+    std::vector<std::string> vocab =
         config.vocab.empty() ? InstructionVocabulary(demos) : config.vocab;
     torch::jit::Module m = Build(config, vocab, KeySource::kEncoderOutputs);
+    if (!o.init_from.empty()) {
+      auto started = StartFrom(o.init_from, config, vocab);
+      if (!started.ok()) return started.status();
+      m = *std::move(started);
+    }
     std::vector<at::Tensor> params;
     for (const at::Tensor& p : m.parameters()) {
       p.set_requires_grad(true);

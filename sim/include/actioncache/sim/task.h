@@ -27,6 +27,9 @@ struct Waypoint {
   double roll = 0;
   double gripper = kGripperOpen;
   int hold = 0;  // extra steps to stay here (e.g. while the jaws close)
+  // > 0: the task needs the tip within this many metres of here (a grasp,
+  // a release, the end of a push); 0: anywhere on the way by will do.
+  double reach = 0;
 };
 
 struct StepResult {

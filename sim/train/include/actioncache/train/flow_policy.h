@@ -57,6 +57,10 @@ struct TrainOptions {
   double ema_decay = 0.999;  // of the saved (averaged) weights
   int noise_samples = 2;     // (tau, eps) draws per observation and step
   bool save_every_epoch = false;  // also write out_path after each epoch
+  // If set, training starts from this saved demo policy's weights (and
+  // its vocabulary) instead of random ones: fine-tuning, e.g. on
+  // corrections. Its configuration must match.
+  std::string init_from;
   // If set, the same weights are also saved here with key_source made
   // from the encoder's inputs (pixels, state, words) instead of its outputs.
   std::string inputs_key_out;

@@ -1,0 +1,83 @@
+// Expert labels for states a policy visits (DAgger): the expert watches a
+// policy run, keeps track for each of its modes of which waypoints the arm
+// has reached in order, and labels a state with the joint targets it would
+// command from there, in the mode nearest to what the policy is doing.
+// Trained on, these labels teach the recoveries from the policy's own
+// mistakes (a grasp beside the block, a descent before the post is
+// passed) that demonstrations, even pushed ones, rarely show.
+//
+//   ExpertCorrector expert(task);        // after task.Reset(seed)
+//   expert.Track(task.scene().joints);   // after every step
+//   auto label = expert.Label(task.scene().joints, policy_chunk, H);
+//
+// Thread-safety: an ExpertCorrector is used from one thread.
+#ifndef ACTIONCACHE_SIM_EXPERT_CORRECTOR_H_
+#define ACTIONCACHE_SIM_EXPERT_CORRECTOR_H_
+
+#include <cstddef>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "absl/types/span.h"
+#include "actioncache/sim/task.h"
+
+namespace actioncache::sim {
+
+// When the arm counts as past a waypoint. A waypoint the expert stops at
+// (one with a reach or a hold) asks for what it changes since the last one
+// met: the roll if it turns the wrist, the jaws if it opens or closes
+// them. A waypoint with a reach (Waypoint::reach) must be reached within
+// it; any other within `travel`, or passed:
+// the arm is already on the straight travel to the next waypoint, within
+// `path` of it. Waypoints without a reach may be skipped when the arm is
+// past a later one (up to the next with a reach): a policy that cuts a
+// corner, or turns the wrist on the way, is not sent back.
+struct ReachTolerance {
+  double travel = 0.02;   // m, to a waypoint without a reach
+  double path = 0.02;     // m, off the travel to the next waypoint
+  double roll = 0.15;     // rad
+  double gripper = 0.1;   // rad of the jaws' joint
+};
+
+class ExpertCorrector {
+ public:
+  // Takes the task's waypoints for modes 0 .. modes - 1 now, as the expert
+  // plans once per episode; starts tracking from the arm's pose.
+  explicit ExpertCorrector(const Task& task, int modes = 2,
+                           ReachTolerance tolerance = {});
+
+  // Advances every mode past the waypoints the arm at `q` is past, in
+  // order (see ReachTolerance); a mode whose jaws were still to close or
+  // open on a spot the arm has left goes back to that spot.
+  void Track(const Joints& q);
+
+  // The expert's next `horizon` targets from `q` (horizon x kNumJoints,
+  // flattened), in the mode whose targets are nearest `policy_chunk` (same
+  // size; empty: the first) among those at most one waypoint behind the
+  // furthest: a turn on its way to the other mode's roll passes this
+  // one's. Out of reach: OUT_OF_RANGE.
+  absl::StatusOr<std::vector<float>> Label(
+      const Joints& q, absl::Span<const float> policy_chunk,
+      int horizon) const;
+
+  // Index of the first waypoint `mode` has not reached (its count when
+  // it has reached all).
+  size_t next_waypoint(int mode) const { return next_[mode]; }
+
+ private:
+  // Whether the arm at `q` is past w[k] when w[next - 1] was the last
+  // waypoint met.
+  bool Past(const Joints& q, const std::vector<Waypoint>& w, size_t k,
+            size_t next) const;
+  absl::StatusOr<std::vector<float>> Targets(const Joints& q, int mode,
+                                             int horizon) const;
+
+  std::vector<std::vector<Waypoint>> waypoints_;
+  std::vector<size_t> next_;
+  Waypoint start_;  // the arm's pose at the start, as a waypoint
+  ReachTolerance tolerance_;
+};
+
+}  // namespace actioncache::sim
+
+#endif  // ACTIONCACHE_SIM_EXPERT_CORRECTOR_H_

@@ -1,0 +1,143 @@
+#include "actioncache/sim/expert_corrector.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "actioncache/sim/expert.h"
+#include "tasks.h"
+
+namespace actioncache::sim {
+namespace {
+
+double Distance(const Vec3& a, const Vec3& b) {
+  return std::sqrt((a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y) +
+                   (a.z - b.z) * (a.z - b.z));
+}
+
+// Distance from p to the segment a -> b, and where along it p lies
+// (0 at a, 1 at b, unclamped).
+double ToSegment(const Vec3& p, const Vec3& a, const Vec3& b, double& along) {
+  const Vec3 ab{b.x - a.x, b.y - a.y, b.z - a.z};
+  const double len2 = ab.x * ab.x + ab.y * ab.y + ab.z * ab.z;
+  along = len2 > 0 ? ((p.x - a.x) * ab.x + (p.y - a.y) * ab.y +
+                      (p.z - a.z) * ab.z) / len2
+                   : 0;
+  const double t = std::clamp(along, 0.0, 1.0);
+  return Distance(p, {a.x + t * ab.x, a.y + t * ab.y, a.z + t * ab.z});
+}
+
+}  // namespace
+
+ExpertCorrector::ExpertCorrector(const Task& task, int modes,
+                                 ReachTolerance tolerance)
+    : next_(modes, 0), tolerance_(tolerance) {
+  const Joints& q = task.scene().joints;
+  start_ = {ForwardKinematics(q).tip, q[kRoll], q[kGripper]};
+  for (int m = 0; m < modes; ++m) waypoints_.push_back(task.ExpertWaypoints(m));
+  Track(task.scene().joints);
+}
+
+bool ExpertCorrector::Past(const Joints& q, const std::vector<Waypoint>& w,
+                           size_t k, size_t next) const {
+  // A waypoint the expert stops at (to grasp, let go, push or turn) asks
+  // for what it changes since the last waypoint met; on the way by, the
+  // roll and jaws may still be moving.
+  const Waypoint& prev = next > 0 ? w[next - 1] : start_;
+  const bool stop = w[k].reach > 0 || w[k].hold > 0;
+  if (stop && w[k].roll != prev.roll &&
+      std::abs(WrapAngle(q[kRoll] - w[k].roll)) >= tolerance_.roll) {
+    return false;
+  }
+  if (stop && w[k].gripper != prev.gripper &&
+      std::abs(q[kGripper] - w[k].gripper) >= tolerance_.gripper) {
+    return false;
+  }
+  const Vec3 tip = ForwardKinematics(q).tip;
+  const double d = Distance(tip, w[k].tip);
+  if (w[k].reach > 0) return d < w[k].reach;
+  if (d < tolerance_.travel) return true;
+  if (k + 1 == w.size()) return false;
+  double along = 0;
+  return ToSegment(tip, w[k].tip, w[k + 1].tip, along) < tolerance_.path &&
+         along > 0;
+}
+
+void ExpertCorrector::Track(const Joints& q) {
+  for (size_t m = 0; m < waypoints_.size(); ++m) {
+    const std::vector<Waypoint>& w = waypoints_[m];
+    size_t& k = next_[m];
+    // Jaws still closing (or opening) on a spot the arm has since left
+    // (pushed away): back to the spot before they finish.
+    if (k > 0 && k < w.size() && w[k].reach > 0 && w[k - 1].reach > 0 &&
+        w[k].gripper != w[k - 1].gripper &&
+        Distance(ForwardKinematics(q).tip, w[k - 1].tip) >= w[k - 1].reach) {
+      --k;
+    }
+    for (;;) {
+      // The furthest waypoint the arm is past, up to the next that must be
+      // met itself.
+      size_t past = w.size();
+      for (size_t j = k; j < w.size(); ++j) {
+        if (Past(q, w, j, k)) past = j;
+        if (w[j].reach > 0) break;
+      }
+      if (past == w.size()) break;
+      k = past + 1;
+    }
+  }
+}
+
+absl::StatusOr<std::vector<float>> ExpertCorrector::Targets(
+    const Joints& q, int mode, int horizon) const {
+  const std::vector<Waypoint>& w = waypoints_[mode];
+  // Past the last waypoint the expert stays at it.
+  size_t k = std::min(next_[mode], w.size() - 1);
+  std::vector<Joints> plan;
+  Joints at = q;
+  for (; k < w.size() && static_cast<int>(plan.size()) < horizon; ++k) {
+    auto segment = PlanThrough(at, {w[k]});
+    if (!segment.ok()) return segment.status();
+    plan.insert(plan.end(), segment->begin(), segment->end());
+    at = plan.back();
+  }
+  std::vector<float> chunk;
+  for (int i = 0; i < horizon; ++i) {
+    const Joints& t = plan[std::min<size_t>(i, plan.size() - 1)];
+    chunk.insert(chunk.end(), t.begin(), t.end());
+  }
+  return chunk;
+}
+
+absl::StatusOr<std::vector<float>> ExpertCorrector::Label(
+    const Joints& q, absl::Span<const float> policy_chunk, int horizon) const {
+  const size_t size = static_cast<size_t>(horizon) * kNumJoints;
+  if (!policy_chunk.empty() && policy_chunk.size() != size) {
+    return absl::InvalidArgumentError("policy chunk is not horizon x joints");
+  }
+  std::vector<float> best;
+  double best_distance = std::numeric_limits<double>::infinity();
+  absl::Status last = absl::OkStatus();
+  const size_t furthest = *std::max_element(next_.begin(), next_.end());
+  for (size_t m = 0; m < waypoints_.size(); ++m) {
+    if (next_[m] + 1 < furthest) continue;
+    auto chunk = Targets(q, static_cast<int>(m), horizon);
+    if (!chunk.ok()) {
+      last = chunk.status();
+      continue;
+    }
+    if (policy_chunk.empty()) return *chunk;
+    double d = 0;
+    for (size_t i = 0; i < chunk->size(); ++i) {
+      d += ((*chunk)[i] - policy_chunk[i]) * ((*chunk)[i] - policy_chunk[i]);
+    }
+    if (d < best_distance) {
+      best_distance = d;
+      best = *std::move(chunk);
+    }
+  }
+  if (best.empty()) return last;
+  return best;
+}
+
+}  // namespace actioncache::sim

@@ -1,0 +1,184 @@
+#include "actioncache/train/corrections.h"
+
+#include <algorithm>
+#include <memory>
+
+#include "absl/strings/str_cat.h"
+#include "actioncache/common/splitmix64.h"
+#include "actioncache/engine/flow_sampler.h"
+#include "actioncache/sim/expert_corrector.h"
+
+namespace actioncache::train {
+namespace {
+
+constexpr int kJoints = sim::kNumJoints;
+
+// One episode: which task and layout, in the order of the collection.
+struct Job {
+  std::string task;
+  uint64_t seed = 0;
+  uint64_t index = 0;
+};
+
+struct Robot {
+  Job job;
+  std::unique_ptr<sim::Task> task;
+  std::unique_ptr<sim::ExpertCorrector> expert;
+  int calls = 0;
+  sim::StepResult result;
+};
+
+class BatchVelocity : public engine::VelocityFn {
+ public:
+  BatchVelocity(engine::ModelBackend& model, const engine::EncodedBatch& batch)
+      : model_(model), batch_(batch) {}
+  absl::Status Velocity(absl::Span<const int> rows, absl::Span<const float> x,
+                        absl::Span<const float> tau,
+                        absl::Span<float> v) override {
+    return model_.Velocity(batch_, rows, x, tau, v);
+  }
+
+ private:
+  engine::ModelBackend& model_;
+  const engine::EncodedBatch& batch_;
+};
+
+std::vector<Job> Jobs(const CorrectionOptions& o) {
+  std::vector<Job> jobs;
+  for (int l = 0; l < o.layouts; ++l) {
+    for (const std::string& t : o.tasks) {
+      jobs.push_back({t, o.first_seed + l, jobs.size()});
+    }
+  }
+  return jobs;
+}
+
+absl::StatusOr<Robot> Start(const Job& job) {
+  Robot r{job, sim::MakeTask(job.task), nullptr, 0, {}};
+  if (!r.task) return absl::InvalidArgumentError(absl::StrCat("no task ", job.task));
+  r.task->Reset(job.seed);
+  r.expert = std::make_unique<sim::ExpertCorrector>(*r.task);
+  return r;
+}
+
+// One chunk per robot: a single encode and sampler schedule for all.
+absl::StatusOr<std::vector<std::vector<float>>> Act(
+    engine::ModelBackend& policy, std::vector<Robot>& robots,
+    const std::vector<sim::SimObservation>& seen, uint64_t noise_seed) {
+  const engine::ModelInfo& info = policy.info();
+  std::vector<engine::Observation> obs;
+  for (const sim::SimObservation& s : seen) obs.push_back(ToEngineObservation(s));
+  std::vector<const engine::Observation*> batch;
+  for (const engine::Observation& o : obs) batch.push_back(&o);
+  auto encoded = policy.Encode(batch);
+  if (!encoded.ok()) return encoded.status();
+  std::vector<engine::SampleRequest> requests;
+  for (Robot& r : robots) {
+    const uint64_t seed = SplitMix64::Mix(
+        SplitMix64::Mix(noise_seed ^ r.job.index) + r.calls++);
+    requests.push_back({0, engine::GaussianNoise(seed, info.chunk_size()), {}});
+  }
+  BatchVelocity velocity(policy, **encoded);
+  auto results = engine::SampleBatch(velocity, info.time_convention,
+                                     info.num_steps, info.chunk_size(),
+                                     std::move(requests));
+  if (!results.ok()) return results.status();
+  std::vector<std::vector<float>> chunks;
+  for (engine::SampleResult& s : *results) chunks.push_back(std::move(s.actions));
+  return chunks;
+}
+
+// What is left of `chunk` after `done` actions, padded with its last.
+std::vector<float> Remaining(const std::vector<float>& chunk, int done) {
+  std::vector<float> rest(chunk.begin() + done * kJoints, chunk.end());
+  while (rest.size() < chunk.size()) {
+    rest.insert(rest.end(), chunk.end() - kJoints, chunk.end());
+  }
+  return rest;
+}
+
+// Executes the first execute_steps actions of `chunk`, the expert
+// labelling one visited state in `every` (`first` is the state the chunk
+// was made for).
+void Execute(Robot& r, const std::vector<float>& chunk,
+                     sim::SimObservation first, int horizon, int image_size,
+                     const CorrectionOptions& o, CorrectionSet& out) {
+  for (int k = 0; k < o.execute_steps && k < horizon && !r.result.done; ++k) {
+    const sim::Joints q = r.task->scene().joints;
+    if (r.task->steps() % o.every == 0) {
+      // A state the expert cannot plan from (out of reach) is not labelled.
+      auto label = r.expert->Label(q, Remaining(chunk, k), horizon);
+      if (label.ok()) {
+        out.samples.push_back(
+            {k == 0 ? std::move(first) : sim::Observe(*r.task, image_size),
+             *std::move(label)});
+      }
+    }
+    sim::Joints target;
+    std::copy_n(chunk.begin() + k * kJoints, kJoints, target.begin());
+    r.result = r.task->Step(target);
+    r.expert->Track(r.task->scene().joints);
+  }
+}
+
+}  // namespace
+
+engine::Observation ToEngineObservation(const sim::SimObservation& o) {
+  engine::Observation e;
+  for (const auto& [name, image] :
+       {std::pair<const char*, const sim::Image*>{"overhead", &o.overhead},
+        {"wrist", &o.wrist}}) {
+    e.tensors[name] = engine::HostTensor{
+        engine::DType::kUInt8,
+        {image->height, image->width, 3},
+        std::string(image->rgb.begin(), image->rgb.end())};
+  }
+  e.tensors["state"] = engine::HostTensor{
+      engine::DType::kFloat32, {kJoints},
+      std::string(reinterpret_cast<const char*>(o.state.data()),
+                  o.state.size() * sizeof(float))};
+  e.instruction = o.instruction;
+  return e;
+}
+
+absl::StatusOr<CorrectionSet> CollectCorrections(
+    engine::ModelBackend& policy, const CorrectionOptions& o) {
+  const engine::ModelInfo& info = policy.info();
+  if (info.action_dim != kJoints || info.observation_spec.empty() ||
+      info.observation_spec[0].shape.empty()) {
+    return absl::InvalidArgumentError("not a policy for the simulated SO-101");
+  }
+  const int image_size = static_cast<int>(info.observation_spec[0].shape[0]);
+  const std::vector<Job> jobs = Jobs(o);
+  CorrectionSet out;
+  std::vector<Robot> robots;
+  size_t next = 0;
+  for (;;) {
+    while (robots.size() < static_cast<size_t>(std::max(1, o.batch)) &&
+           next < jobs.size()) {
+      auto r = Start(jobs[next++]);
+      if (!r.ok()) return r.status();
+      robots.push_back(*std::move(r));
+    }
+    if (robots.empty()) return out;
+    std::vector<sim::SimObservation> seen;
+    for (Robot& r : robots) seen.push_back(sim::Observe(*r.task, image_size));
+    auto chunks = Act(policy, robots, seen, o.noise_seed);
+    if (!chunks.ok()) return chunks.status();
+    for (size_t i = 0; i < robots.size(); ++i) {
+      Execute(robots[i], (*chunks)[i], std::move(seen[i]), info.action_horizon,
+              image_size, o, out);
+    }
+    for (const Robot& r : robots) {
+      if (!r.result.done) continue;
+      ++out.episodes;
+      out.successes += r.result.success;
+      out.successes_by_task[r.job.task] += r.result.success;
+    }
+    robots.erase(std::remove_if(robots.begin(), robots.end(),
+                                [](const Robot& r) { return r.result.done; }),
+                 robots.end());
+  }
+}
+
+}  // namespace actioncache::train

@@ -1,0 +1,116 @@
+// Corrections (DAgger) with a real, tiny trained policy: every visited
+// state the expert can plan from is labelled with a whole chunk, the
+// collection is deterministic, and fine-tuning starts from the saved
+// weights rather than from scratch.
+#include "actioncache/train/corrections.h"
+
+#include <gtest/gtest.h>
+
+#include <sstream>
+
+#include "actioncache/engine/torchscript_backend.h"
+#include "actioncache/train/flow_policy.h"
+
+namespace actioncache::train {
+namespace {
+
+FlowPolicyConfig Tiny() {
+  FlowPolicyConfig c;
+  c.conv_channels = 8;
+  c.cond_dim = 32;
+  c.head_hidden = 64;
+  c.head_layers = 2;
+  return c;
+}
+
+std::vector<sim::DemoSample> Demos() {
+  sim::DemoOptions d;
+  d.layouts = 2;
+  d.every = 3;
+  return sim::CollectDemos(d).samples;
+}
+
+TrainOptions Quick(int epochs) {
+  TrainOptions o;
+  o.epochs = epochs;
+  o.batch_size = 16;
+  o.learning_rate = 3e-3;
+  o.log_every = 1000;
+  return o;
+}
+
+class CorrectionsTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    path_ = new std::string(::testing::TempDir() + "/corrections_tiny.pt");
+    std::ostringstream log;
+    ASSERT_TRUE(TrainFlowPolicy(Tiny(), Demos(), Quick(4), *path_, log).ok());
+  }
+  static void TearDownTestSuite() { delete path_; }
+  static std::string* path_;
+};
+std::string* CorrectionsTest::path_ = nullptr;
+
+TEST_F(CorrectionsTest, LabelsTheStatesThePolicyVisitsDeterministically) {
+  auto policy = engine::LoadTorchScriptModel({*path_, "cpu", 1});
+  ASSERT_TRUE(policy.ok()) << policy.status();
+  CorrectionOptions o;
+  o.layouts = 2;
+  o.batch = 4;
+  o.every = 3;
+  auto a = CollectCorrections(**policy, o);
+  ASSERT_TRUE(a.ok()) << a.status();
+  EXPECT_EQ(a->episodes, 6);
+  // An untrained-looking policy wanders until the step limit: at least
+  // the first states of every episode are labelled.
+  ASSERT_GE(a->samples.size(), 6u * 10);
+  for (const sim::DemoSample& s : a->samples) {
+    ASSERT_EQ(s.chunk.size(), 10u * sim::kNumJoints);
+    ASSERT_FALSE(s.observation.instruction.empty());
+    ASSERT_EQ(s.observation.overhead.rgb.size(), 64u * 64 * 3);
+  }
+  auto b = CollectCorrections(**policy, o);
+  ASSERT_TRUE(b.ok()) << b.status();
+  ASSERT_EQ(b->samples.size(), a->samples.size());
+  for (size_t i = 0; i < a->samples.size(); ++i) {
+    ASSERT_EQ(b->samples[i].chunk, a->samples[i].chunk) << i;
+    ASSERT_EQ(b->samples[i].observation.state, a->samples[i].observation.state);
+  }
+  o.noise_seed = 1;
+  auto c = CollectCorrections(**policy, o);
+  ASSERT_TRUE(c.ok()) << c.status();
+  EXPECT_NE(c->samples[5].observation.state, a->samples[5].observation.state);
+}
+
+TEST_F(CorrectionsTest, FineTuningStartsFromTheSavedWeights) {
+  const std::vector<sim::DemoSample> demos = Demos();
+  std::ostringstream log;
+  TrainOptions o = Quick(1);
+  o.seed = 5;
+  auto fresh = TrainFlowPolicy(Tiny(), demos, o,
+                               ::testing::TempDir() + "/fresh.pt", log);
+  ASSERT_TRUE(fresh.ok()) << fresh.status();
+  o.init_from = *path_;
+  auto tuned = TrainFlowPolicy(Tiny(), demos, o,
+                               ::testing::TempDir() + "/tuned.pt", log);
+  ASSERT_TRUE(tuned.ok()) << tuned.status();
+  EXPECT_LT(tuned->first_epoch_loss, 0.8 * fresh->first_epoch_loss);
+
+  FlowPolicyConfig wider = Tiny();
+  wider.head_hidden = 96;
+  EXPECT_FALSE(TrainFlowPolicy(wider, demos, o,
+                               ::testing::TempDir() + "/bad.pt", log).ok());
+}
+
+TEST(CorrectionsObservationTest, MatchesTheModelContract) {
+  std::unique_ptr<sim::Task> task = sim::MakeTask("pick_place");
+  task->Reset(0);
+  const engine::Observation e = ToEngineObservation(sim::Observe(*task));
+  ASSERT_EQ(e.tensors.size(), 3u);
+  EXPECT_EQ(e.tensors.at("overhead").shape, (std::vector<int64_t>{64, 64, 3}));
+  EXPECT_EQ(e.tensors.at("state").data.size(), 6 * sizeof(float));
+  EXPECT_EQ(e.instruction, task->instruction());
+}
+
+}  // namespace
+}  // namespace actioncache::train

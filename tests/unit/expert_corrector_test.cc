@@ -1,0 +1,139 @@
+// The expert's corrections: labels that, followed in closed loop the way a
+// policy's chunks are (a few actions, then a new label), finish the task,
+// from the start and from wherever pushes take the arm, in the mode the
+// policy is in.
+#include "actioncache/sim/expert_corrector.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "actioncache/common/splitmix64.h"
+#include "actioncache/sim/expert.h"
+
+namespace actioncache::sim {
+namespace {
+
+constexpr int kHorizon = 10;
+
+Joints At(const std::vector<float>& chunk, int k) {
+  Joints q;
+  for (int j = 0; j < kNumJoints; ++j) q[j] = chunk[k * kNumJoints + j];
+  return q;
+}
+
+// Follows the corrector's labels, 5 actions of each; every `push_every`
+// calls (0: never) the 5 actions are instead a push of the arm joints.
+StepResult FollowLabels(Task& task, int push_every, SplitMix64& rng) {
+  ExpertCorrector expert(task);
+  StepResult r;
+  for (int call = 1; !r.done; ++call) {
+    auto label = expert.Label(task.scene().joints, {}, kHorizon);
+    if (!label.ok()) return {true, false, std::string(label.status().message())};
+    Joints push = task.scene().joints;
+    const bool pushed = push_every > 0 && call % push_every == 0;
+    for (int j = 0; j < kGripper && pushed; ++j) {
+      push[j] += 0.1 * (static_cast<double>(rng.Uniform(2001)) / 1000 - 1);
+    }
+    for (int k = 0; k < 5 && !r.done; ++k) {
+      r = task.Step(pushed ? push : At(*label, k));
+      expert.Track(task.scene().joints);
+    }
+  }
+  return r;
+}
+
+class CorrectorTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(CorrectorTest, LabelsFollowedInClosedLoopFinishTheTask) {
+  std::unique_ptr<Task> task = MakeTask(GetParam());
+  SplitMix64 rng(3);
+  int plain = 0, pushed = 0;
+  for (uint64_t seed = 0; seed < 20; ++seed) {
+    task->Reset(seed);
+    plain += FollowLabels(*task, 0, rng).success;
+    task->Reset(seed);
+    pushed += FollowLabels(*task, 8, rng).success;
+  }
+  EXPECT_GE(plain, 19);
+  EXPECT_GE(pushed, 18);
+}
+
+INSTANTIATE_TEST_SUITE_P(Tasks, CorrectorTest,
+                         ::testing::Values("press_button", "pick_place",
+                                           "drawer"));
+
+TEST(CorrectorTest, FollowingTheExpertReachesEveryWaypointInItsMode) {
+  std::unique_ptr<Task> task = MakeTask("pick_place");
+  for (int mode = 0; mode < 2; ++mode) {
+    task->Reset(11);
+    ExpertCorrector expert(*task);
+    auto plan = Expert(*task, mode).Plan();
+    ASSERT_TRUE(plan.ok()) << plan.status();
+    int same = 0, labelled = 0;
+    for (size_t i = 0; i + kHorizon < plan->size(); ++i) {
+      std::vector<float> chunk;
+      for (int k = 0; k < kHorizon; ++k) {
+        chunk.insert(chunk.end(), (*plan)[i + k].begin(), (*plan)[i + k].end());
+      }
+      auto label = expert.Label(task->scene().joints, chunk, kHorizon);
+      ASSERT_TRUE(label.ok()) << label.status();
+      ++labelled;
+      // The label is the plan's own next target, bar a few steps at some
+      // waypoints where the corrector moves on early: within 2 cm of a
+      // travel waypoint, or once a turn or the jaws are done.
+      const Joints next = At(*label, 0);
+      double off = 0;
+      for (int j = 0; j < kNumJoints; ++j) {
+        off = std::max(off, std::abs(next[j] - (*plan)[i][j]));
+      }
+      same += off < 1e-3;
+      task->Step((*plan)[i]);
+      expert.Track(task->scene().joints);
+    }
+    EXPECT_GE(same, labelled * 3 / 4) << "mode " << mode;
+    const size_t waypoints = task->ExpertWaypoints(mode).size();
+    EXPECT_GE(expert.next_waypoint(mode), waypoints - 1) << "mode " << mode;
+    EXPECT_LT(expert.next_waypoint(1 - mode), 2u) << "mode " << mode;
+  }
+}
+
+TEST(CorrectorTest, AnArmThatTurnedAndDescendsEarlyIsToldToGoOnDown) {
+  // A policy turns the jaws on the way and comes down 6 mm beside the
+  // travel line: the expert's label finishes the descent at the turned
+  // roll rather than sending the arm back up to turn again.
+  std::unique_ptr<Task> task = MakeTask("pick_place");
+  task->Reset(4);
+  ExpertCorrector expert(*task);
+  const std::vector<Waypoint> w = task->ExpertWaypoints(0);
+  const Vec3 off{w[1].tip.x + 0.006, w[1].tip.y, w[1].tip.z - 0.02};
+  auto path = PlanThrough(task->scene().joints,
+                          {{off, w[1].roll, kGripperOpen, 12}});
+  ASSERT_TRUE(path.ok()) << path.status();
+  for (const Joints& q : *path) {
+    task->Step(q);
+    expert.Track(task->scene().joints);
+  }
+  EXPECT_EQ(expert.next_waypoint(0), 2u);  // heading down to the block
+  std::vector<float> chunk(kHorizon * kNumJoints, 0.0f);
+  for (int k = 0; k < kHorizon; ++k) {
+    std::copy(task->scene().joints.begin(), task->scene().joints.end(),
+              chunk.begin() + k * kNumJoints);
+  }
+  auto label = expert.Label(task->scene().joints, chunk, kHorizon);
+  ASSERT_TRUE(label.ok()) << label.status();
+  const Joints last = At(*label, kHorizon - 1);
+  EXPECT_LT(ForwardKinematics(last).tip.z, off.z - 0.01);
+  EXPECT_NEAR(last[kRoll], w[1].roll, 1e-6);
+  EXPECT_NEAR(At(*label, 0)[kGripper], kGripperOpen, 1e-6);  // then grasps
+}
+
+TEST(CorrectorTest, RefusesAChunkOfTheWrongSize) {
+  std::unique_ptr<Task> task = MakeTask("press_button");
+  task->Reset(0);
+  ExpertCorrector expert(*task);
+  EXPECT_FALSE(expert.Label(task->scene().joints, std::vector<float>(7), 10).ok());
+}
+
+}  // namespace
+}  // namespace actioncache::sim
