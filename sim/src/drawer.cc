@@ -100,6 +100,7 @@ class DrawerTask final : public Task {
     };
   }
 
+  bool HoldsTarget() const override { return held_; }
   const Scene& scene() const override { return scene_; }
   const std::string& instruction() const override { return instruction_; }
   int steps() const override { return steps_; }

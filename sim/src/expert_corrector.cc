@@ -31,11 +31,22 @@ double ToSegment(const Vec3& p, const Vec3& a, const Vec3& b, double& along) {
 
 ExpertCorrector::ExpertCorrector(const Task& task, int modes,
                                  ReachTolerance tolerance)
-    : next_(modes, 0), tolerance_(tolerance) {
+    : task_(task), next_(modes, 0), tolerance_(tolerance) {
   const Joints& q = task.scene().joints;
   start_ = {ForwardKinematics(q).tip, q[kRoll], q[kGripper]};
-  for (int m = 0; m < modes; ++m) waypoints_.push_back(task.ExpertWaypoints(m));
-  Track(task.scene().joints);
+  for (int m = 0; m < modes; ++m) {
+    waypoints_.push_back(task.ExpertWaypoints(m));
+    const std::vector<Waypoint>& w = waypoints_.back();
+    Grasp g{w.size(), w.size()};
+    for (size_t k = 1; k < w.size(); ++k) {
+      if (w[k].reach <= 0 || w[k].gripper == w[k - 1].gripper) continue;
+      const bool shuts = w[k].gripper < w[k - 1].gripper;
+      if (shuts && g.grasp == w.size()) g.grasp = k;
+      if (!shuts && g.grasp < k && g.release == w.size()) g.release = k;
+    }
+    grasps_.push_back(g);
+  }
+  Track();
 }
 
 bool ExpertCorrector::Past(const Joints& q, const std::vector<Waypoint>& w,
@@ -43,14 +54,9 @@ bool ExpertCorrector::Past(const Joints& q, const std::vector<Waypoint>& w,
   // A waypoint the expert stops at (to grasp, let go, push or turn) asks
   // for what it changes since the last waypoint met; on the way by, the
   // roll and jaws may still be moving.
-  const Waypoint& prev = next > 0 ? w[next - 1] : start_;
   const bool stop = w[k].reach > 0 || w[k].hold > 0;
-  if (stop && w[k].roll != prev.roll &&
-      std::abs(WrapAngle(q[kRoll] - w[k].roll)) >= tolerance_.roll) {
-    return false;
-  }
-  if (stop && w[k].gripper != prev.gripper &&
-      std::abs(q[kGripper] - w[k].gripper) >= tolerance_.gripper) {
+  if (stop && (std::abs(WrapAngle(q[kRoll] - w[k].roll)) >= tolerance_.roll ||
+               std::abs(q[kGripper] - w[k].gripper) >= tolerance_.gripper)) {
     return false;
   }
   const Vec3 tip = ForwardKinematics(q).tip;
@@ -63,23 +69,42 @@ bool ExpertCorrector::Past(const Joints& q, const std::vector<Waypoint>& w,
          along > 0;
 }
 
-void ExpertCorrector::Track(const Joints& q) {
+void ExpertCorrector::Regress(int mode) {
+  std::vector<Waypoint>& w = waypoints_[mode];
+  const Grasp& g = grasps_[mode];
+  size_t& k = next_[mode];
+  const Joints& q = task_.scene().joints;
+  // Jaws shut on nothing, or the body let go of before its release: back
+  // to the spot before the grasp, where the jaws open again, replanned
+  // for wherever the body now lies.
+  if (k > g.grasp && k < g.release && !task_.HoldsTarget()) {
+    w = task_.ExpertWaypoints(mode);
+    k = g.grasp - 1;
+  }
+  // Jaws still closing (or opening) on a spot the arm has since left
+  // (pushed away): back to the spot before they finish.
+  if (k > 0 && k < w.size() && w[k].reach > 0 && w[k - 1].reach > 0 &&
+      w[k].gripper != w[k - 1].gripper &&
+      Distance(ForwardKinematics(q).tip, w[k - 1].tip) >= w[k - 1].reach) {
+    --k;
+  }
+}
+
+void ExpertCorrector::Track() {
+  const Joints& q = task_.scene().joints;
   for (size_t m = 0; m < waypoints_.size(); ++m) {
+    Regress(static_cast<int>(m));
     const std::vector<Waypoint>& w = waypoints_[m];
     size_t& k = next_[m];
-    // Jaws still closing (or opening) on a spot the arm has since left
-    // (pushed away): back to the spot before they finish.
-    if (k > 0 && k < w.size() && w[k].reach > 0 && w[k - 1].reach > 0 &&
-        w[k].gripper != w[k - 1].gripper &&
-        Distance(ForwardKinematics(q).tip, w[k - 1].tip) >= w[k - 1].reach) {
-      --k;
-    }
     for (;;) {
       // The furthest waypoint the arm is past, up to the next that must be
       // met itself.
       size_t past = w.size();
       for (size_t j = k; j < w.size(); ++j) {
-        if (Past(q, w, j, k)) past = j;
+        // A grasp is past only once the jaws hold the body.
+        if (Past(q, w, j, k) && (j != grasps_[m].grasp || task_.HoldsTarget())) {
+          past = j;
+        }
         if (w[j].reach > 0) break;
       }
       if (past == w.size()) break;

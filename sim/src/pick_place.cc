@@ -84,6 +84,7 @@ class PickPlaceTask final : public Task {
     };
   }
 
+  bool HoldsTarget() const override { return held_ == 2 + target_block_; }
   const Scene& scene() const override { return scene_; }
   const std::string& instruction() const override { return instruction_; }
   int steps() const override { return steps_; }

@@ -37,7 +37,7 @@ StepResult FollowLabels(Task& task, int push_every, SplitMix64& rng) {
     }
     for (int k = 0; k < 5 && !r.done; ++k) {
       r = task.Step(pushed ? push : At(*label, k));
-      expert.Track(task.scene().joints);
+      expert.Track();
     }
   }
   return r;
@@ -89,7 +89,7 @@ TEST(CorrectorTest, FollowingTheExpertReachesEveryWaypointInItsMode) {
       }
       same += off < 1e-3;
       task->Step((*plan)[i]);
-      expert.Track(task->scene().joints);
+      expert.Track();
     }
     EXPECT_GE(same, labelled * 3 / 4) << "mode " << mode;
     const size_t waypoints = task->ExpertWaypoints(mode).size();
@@ -112,7 +112,7 @@ TEST(CorrectorTest, AnArmThatTurnedAndDescendsEarlyIsToldToGoOnDown) {
   ASSERT_TRUE(path.ok()) << path.status();
   for (const Joints& q : *path) {
     task->Step(q);
-    expert.Track(task->scene().joints);
+    expert.Track();
   }
   EXPECT_EQ(expert.next_waypoint(0), 2u);  // heading down to the block
   std::vector<float> chunk(kHorizon * kNumJoints, 0.0f);
@@ -126,6 +126,44 @@ TEST(CorrectorTest, AnArmThatTurnedAndDescendsEarlyIsToldToGoOnDown) {
   EXPECT_LT(ForwardKinematics(last).tip.z, off.z - 0.01);
   EXPECT_NEAR(last[kRoll], w[1].roll, 1e-6);
   EXPECT_NEAR(At(*label, 0)[kGripper], kGripperOpen, 1e-6);  // then grasps
+}
+
+TEST(CorrectorTest, ADroppedBlockIsGraspedAgainWhereItLies) {
+  std::unique_ptr<Task> task = MakeTask("pick_place");
+  task->Reset(2);
+  ExpertCorrector expert(*task);
+  // Follow the labels until the block is lifted and on its way.
+  for (int step = 0; expert.next_waypoint(0) < 5 && step < 200; ++step) {
+    auto label = expert.Label(task->scene().joints, {}, kHorizon);
+    ASSERT_TRUE(label.ok()) << label.status();
+    ASSERT_FALSE(task->Step(At(*label, 0)).done);
+    expert.Track();
+  }
+  ASSERT_TRUE(task->HoldsTarget());
+  // Open the jaws on the way: the block falls where it is.
+  Joints open = task->scene().joints;
+  open[kGripper] = kGripperOpen;
+  for (int i = 0; i < 12; ++i) ASSERT_FALSE(task->Step(open).done);
+  ASSERT_FALSE(task->HoldsTarget());
+  expert.Track();
+  EXPECT_EQ(expert.next_waypoint(0), 2u);  // the spot above the block
+  const Vec3 tip = ForwardKinematics(task->scene().joints).tip;
+  const Body* block = nullptr;
+  for (const Body& b : task->scene().bodies) {
+    if (task->instruction().find(b.name) != std::string::npos &&
+        b.name.find("block") != std::string::npos) {
+      block = &b;
+    }
+  }
+  ASSERT_NE(block, nullptr);
+  auto label = expert.Label(task->scene().joints, {}, kHorizon);
+  ASSERT_TRUE(label.ok()) << label.status();
+  const Vec3 to = ForwardKinematics(At(*label, kHorizon - 1)).tip;
+  auto to_block = [&](const Vec3& p) {
+    return std::hypot(p.x - block->x, p.y - block->y, p.z - 0.012);
+  };
+  EXPECT_LT(to_block(to), to_block(tip) - 0.01);
+  EXPECT_GT(At(*label, 0)[kGripper], 1.0);  // jaws open to grasp again
 }
 
 TEST(CorrectorTest, RefusesAChunkOfTheWrongSize) {

@@ -117,7 +117,7 @@ void Execute(Robot& r, const std::vector<float>& chunk,
     sim::Joints target;
     std::copy_n(chunk.begin() + k * kJoints, kJoints, target.begin());
     r.result = r.task->Step(target);
-    r.expert->Track(r.task->scene().joints);
+    r.expert->Track();
   }
 }
 

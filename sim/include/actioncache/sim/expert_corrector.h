@@ -24,10 +24,9 @@
 namespace actioncache::sim {
 
 // When the arm counts as past a waypoint. A waypoint the expert stops at
-// (one with a reach or a hold) asks for what it changes since the last one
-// met: the roll if it turns the wrist, the jaws if it opens or closes
-// them. A waypoint with a reach (Waypoint::reach) must be reached within
-// it; any other within `travel`, or passed:
+// (one with a reach or a hold) asks for its roll and jaws. A waypoint with
+// a reach (Waypoint::reach) must be reached within it; any other within
+// `travel`, or passed:
 // the arm is already on the straight travel to the next waypoint, within
 // `path` of it. Waypoints without a reach may be skipped when the arm is
 // past a later one (up to the next with a reach): a policy that cuts a
@@ -43,13 +42,16 @@ class ExpertCorrector {
  public:
   // Takes the task's waypoints for modes 0 .. modes - 1 now, as the expert
   // plans once per episode; starts tracking from the arm's pose.
+  // `task` must outlive the corrector.
   explicit ExpertCorrector(const Task& task, int modes = 2,
                            ReachTolerance tolerance = {});
 
-  // Advances every mode past the waypoints the arm at `q` is past, in
-  // order (see ReachTolerance); a mode whose jaws were still to close or
-  // open on a spot the arm has left goes back to that spot.
-  void Track(const Joints& q);
+  // Advances every mode past the waypoints the arm is past now, in order
+  // (see ReachTolerance). A grasp counts only once the jaws hold the
+  // named body; a mode goes back to the spot before a grasp when the
+  // jaws have shut on nothing (or let go before the release), and to a
+  // spot the arm has left while its jaws were still to close or open.
+  void Track();
 
   // The expert's next `horizon` targets from `q` (horizon x kNumJoints,
   // flattened), in the mode whose targets are nearest `policy_chunk` (same
@@ -72,7 +74,16 @@ class ExpertCorrector {
   absl::StatusOr<std::vector<float>> Targets(const Joints& q, int mode,
                                              int horizon) const;
 
+  // Where each mode's grasp (jaws shutting on a spot) and release are,
+  // or the waypoint count if it has none.
+  struct Grasp {
+    size_t grasp, release;
+  };
+  void Regress(int mode);
+
+  const Task& task_;
   std::vector<std::vector<Waypoint>> waypoints_;
+  std::vector<Grasp> grasps_;
   std::vector<size_t> next_;
   Waypoint start_;  // the arm's pose at the start, as a waypoint
   ReachTolerance tolerance_;

@@ -51,6 +51,10 @@ class Task {
   // which the tasks are laid out to make fail.
   virtual std::vector<Waypoint> ExpertWaypoints(int mode) const = 0;
 
+  // Whether the jaws hold the body the instruction names (tasks that
+  // grasp nothing: never).
+  virtual bool HoldsTarget() const { return false; }
+
   virtual const Scene& scene() const = 0;
   virtual const std::string& instruction() const = 0;
   virtual int steps() const = 0;
