@@ -135,34 +135,38 @@ absl::StatusOr<std::vector<float>> ExpertCorrector::Targets(
 }
 
 absl::StatusOr<std::vector<float>> ExpertCorrector::Label(
-    const Joints& q, absl::Span<const float> policy_chunk, int horizon) const {
+    const Joints& q, absl::Span<const float> policy_chunk, int horizon) {
   const size_t size = static_cast<size_t>(horizon) * kNumJoints;
   if (!policy_chunk.empty() && policy_chunk.size() != size) {
     return absl::InvalidArgumentError("policy chunk is not horizon x joints");
   }
-  std::vector<float> best;
-  double best_distance = std::numeric_limits<double>::infinity();
-  absl::Status last = absl::OkStatus();
-  const size_t furthest = *std::max_element(next_.begin(), next_.end());
+  if (mode_ >= 0) return Targets(q, mode_, horizon);
+  std::vector<std::vector<float>> chunks;
   for (size_t m = 0; m < waypoints_.size(); ++m) {
-    if (next_[m] + 1 < furthest) continue;
     auto chunk = Targets(q, static_cast<int>(m), horizon);
-    if (!chunk.ok()) {
-      last = chunk.status();
-      continue;
-    }
-    if (policy_chunk.empty()) return *chunk;
+    if (!chunk.ok()) return chunk.status();
+    chunks.push_back(*std::move(chunk));
+  }
+  // Modes part once their targets differ by more than a small step.
+  constexpr double kPart = 0.05;  // rad, any joint
+  int nearest = 0;
+  double best = std::numeric_limits<double>::infinity();
+  bool parted = false;
+  for (size_t m = 0; m < chunks.size(); ++m) {
     double d = 0;
-    for (size_t i = 0; i < chunk->size(); ++i) {
-      d += ((*chunk)[i] - policy_chunk[i]) * ((*chunk)[i] - policy_chunk[i]);
+    for (size_t i = 0; i < size; ++i) {
+      parted |= std::abs(chunks[m][i] - chunks[0][i]) > kPart;
+      if (!policy_chunk.empty()) {
+        d += (chunks[m][i] - policy_chunk[i]) * (chunks[m][i] - policy_chunk[i]);
+      }
     }
-    if (d < best_distance) {
-      best_distance = d;
-      best = *std::move(chunk);
+    if (d < best) {
+      best = d;
+      nearest = static_cast<int>(m);
     }
   }
-  if (best.empty()) return last;
-  return best;
+  if (parted) mode_ = nearest;
+  return chunks[nearest];
 }
 
 }  // namespace actioncache::sim

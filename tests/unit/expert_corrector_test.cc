@@ -166,6 +166,29 @@ TEST(CorrectorTest, ADroppedBlockIsGraspedAgainWhereItLies) {
   EXPECT_GT(At(*label, 0)[kGripper], 1.0);  // jaws open to grasp again
 }
 
+TEST(CorrectorTest, KeepsTheModeThePolicyBeganIn) {
+  std::unique_ptr<Task> task = MakeTask("press_button");
+  task->Reset(7);
+  ExpertCorrector expert(*task);
+  auto chunk_of = [&](int mode) {
+    auto plan = Expert(*task, mode).Plan();
+    std::vector<float> chunk;
+    for (int k = 0; k < kHorizon; ++k) {
+      chunk.insert(chunk.end(), (*plan)[k].begin(), (*plan)[k].end());
+    }
+    return chunk;
+  };
+  const std::vector<float> left = chunk_of(0), right = chunk_of(1);
+  ASSERT_NE(left, right);  // the sides of the post part at once
+  auto first = expert.Label(task->scene().joints, right, kHorizon);
+  ASSERT_TRUE(first.ok()) << first.status();
+  EXPECT_EQ(*first, right);
+  // The policy wavers towards the other side: the label stays.
+  auto second = expert.Label(task->scene().joints, left, kHorizon);
+  ASSERT_TRUE(second.ok()) << second.status();
+  EXPECT_EQ(*second, right);
+}
+
 TEST(CorrectorTest, RefusesAChunkOfTheWrongSize) {
   std::unique_ptr<Task> task = MakeTask("press_button");
   task->Reset(0);

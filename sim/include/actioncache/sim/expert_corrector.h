@@ -54,13 +54,15 @@ class ExpertCorrector {
   void Track();
 
   // The expert's next `horizon` targets from `q` (horizon x kNumJoints,
-  // flattened), in the mode whose targets are nearest `policy_chunk` (same
-  // size; empty: the first) among those at most one waypoint behind the
-  // furthest: a turn on its way to the other mode's roll passes this
-  // one's. Out of reach: OUT_OF_RANGE.
+  // flattened). While the modes' targets agree any will do; the first
+  // time they part (which side of the post, which way to turn the
+  // wrist), the mode whose targets are nearest `policy_chunk` (same size;
+  // empty: the first) is chosen and kept for the episode, as the expert
+  // keeps one mode per demonstration: a policy wavering between modes
+  // is taught to finish the one it began, not to switch back and forth.
+  // Out of reach: OUT_OF_RANGE.
   absl::StatusOr<std::vector<float>> Label(
-      const Joints& q, absl::Span<const float> policy_chunk,
-      int horizon) const;
+      const Joints& q, absl::Span<const float> policy_chunk, int horizon);
 
   // Index of the first waypoint `mode` has not reached (its count when
   // it has reached all).
@@ -85,6 +87,7 @@ class ExpertCorrector {
   std::vector<std::vector<Waypoint>> waypoints_;
   std::vector<Grasp> grasps_;
   std::vector<size_t> next_;
+  int mode_ = -1;  // the mode kept, once chosen
   Waypoint start_;  // the arm's pose at the start, as a waypoint
   ReachTolerance tolerance_;
 };
