@@ -52,6 +52,10 @@ ABSL_FLAG(int32_t, correction_layouts, 200,
           "layouts per task the --correct_with policy runs (seeds from "
           "--first_seed)");
 ABSL_FLAG(int32_t, correction_every, 2, "label one visited step in this many");
+ABSL_FLAG(bool, corrections_only, false,
+          "stop after the corrections, training nothing: with --layouts=0 "
+          "and --first_seed on held-out layouts, an in-process success "
+          "rate of each --correct_with policy per task");
 ABSL_FLAG(uint64_t, correction_noise_seed, 0,
           "noise seed of the first --correct_with policy's samples (the "
           "next ones take the seeds after it)");
@@ -135,6 +139,7 @@ int main(int argc, char** argv) {
       std::cerr << s << "\n";
       return 1;
     }
+    if (absl::GetFlag(FLAGS_corrections_only)) return 0;
   }
   train::FlowPolicyConfig c;
   c.conv_channels = absl::GetFlag(FLAGS_conv_channels);
