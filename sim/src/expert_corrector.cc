@@ -32,8 +32,6 @@ double ToSegment(const Vec3& p, const Vec3& a, const Vec3& b, double& along) {
 ExpertCorrector::ExpertCorrector(const Task& task, int modes,
                                  ReachTolerance tolerance)
     : task_(task), next_(modes, 0), tolerance_(tolerance) {
-  const Joints& q = task.scene().joints;
-  start_ = {ForwardKinematics(q).tip, q[kRoll], q[kGripper]};
   for (int m = 0; m < modes; ++m) {
     waypoints_.push_back(task.ExpertWaypoints(m));
     const std::vector<Waypoint>& w = waypoints_.back();
@@ -50,10 +48,9 @@ ExpertCorrector::ExpertCorrector(const Task& task, int modes,
 }
 
 bool ExpertCorrector::Past(const Joints& q, const std::vector<Waypoint>& w,
-                           size_t k, size_t next) const {
+                           size_t k) const {
   // A waypoint the expert stops at (to grasp, let go, push or turn) asks
-  // for what it changes since the last waypoint met; on the way by, the
-  // roll and jaws may still be moving.
+  // for its roll and jaws; on the way by, they may still be moving.
   const bool stop = w[k].reach > 0 || w[k].hold > 0;
   if (stop && (std::abs(WrapAngle(q[kRoll] - w[k].roll)) >= tolerance_.roll ||
                std::abs(q[kGripper] - w[k].gripper) >= tolerance_.gripper)) {
@@ -102,7 +99,7 @@ void ExpertCorrector::Track() {
       size_t past = w.size();
       for (size_t j = k; j < w.size(); ++j) {
         // A grasp is past only once the jaws hold the body.
-        if (Past(q, w, j, k) && (j != grasps_[m].grasp || task_.HoldsTarget())) {
+        if (Past(q, w, j) && (j != grasps_[m].grasp || task_.HoldsTarget())) {
           past = j;
         }
         if (w[j].reach > 0) break;

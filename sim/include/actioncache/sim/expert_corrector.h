@@ -69,10 +69,8 @@ class ExpertCorrector {
   size_t next_waypoint(int mode) const { return next_[mode]; }
 
  private:
-  // Whether the arm at `q` is past w[k] when w[next - 1] was the last
-  // waypoint met.
-  bool Past(const Joints& q, const std::vector<Waypoint>& w, size_t k,
-            size_t next) const;
+  // Whether the arm at `q` is past w[k].
+  bool Past(const Joints& q, const std::vector<Waypoint>& w, size_t k) const;
   absl::StatusOr<std::vector<float>> Targets(const Joints& q, int mode,
                                              int horizon) const;
 
@@ -88,7 +86,6 @@ class ExpertCorrector {
   std::vector<Grasp> grasps_;
   std::vector<size_t> next_;
   int mode_ = -1;  // the mode kept, once chosen
-  Waypoint start_;  // the arm's pose at the start, as a waypoint
   ReachTolerance tolerance_;
 };
 
