@@ -7,8 +7,8 @@
 namespace actioncache::sim {
 namespace {
 
-constexpr double kShoulderR = 0.030, kShoulderZ = 0.149;
-constexpr double kUpper = 0.1164, kLower = 0.135, kTool = 0.159;
+constexpr double kShoulderR = kArm.shoulder_r, kShoulderZ = kArm.shoulder_z;
+constexpr double kUpper = kArm.upper, kLower = kArm.lower, kTool = kArm.tool;
 
 }  // namespace
 

@@ -63,6 +63,10 @@ ABSL_FLAG(int32_t, conv_channels, 32, "encoder conv channels");
 ABSL_FLAG(int32_t, cond_dim, 256, "condition size");
 ABSL_FLAG(int32_t, head_hidden, 1024, "action head width");
 ABSL_FLAG(int32_t, head_layers, 3, "action head hidden layers");
+ABSL_FLAG(bool, edge_orientation, false,
+          "encoder reads the orientation of the edges under each keypoint");
+ABSL_FLAG(bool, tip_pose, false,
+          "condition sees the tip's pose by forward kinematics");
 
 namespace {
 
@@ -95,6 +99,11 @@ absl::Status AddCorrections(const actioncache::sim::DemoOptions& d,
     std::cout << "of " << o.layouts << " each), " << n->samples.size()
               << " states labelled ("
               << absl::FormatDuration(absl::Now() - start) << ")" << std::endl;
+    for (const auto& [task, g] : n->first_grasps_by_task) {
+      std::cout << "  " << task << ": the jaws first shut holding the target "
+                << g.held << ", within 2 cm of it not holding " << g.near
+                << ", further " << g.off << ", never " << g.never << std::endl;
+    }
     samples.insert(samples.end(), std::make_move_iterator(n->samples.begin()),
                    std::make_move_iterator(n->samples.end()));
   }
@@ -146,6 +155,8 @@ int main(int argc, char** argv) {
   c.cond_dim = absl::GetFlag(FLAGS_cond_dim);
   c.head_hidden = absl::GetFlag(FLAGS_head_hidden);
   c.head_layers = absl::GetFlag(FLAGS_head_layers);
+  c.edge_orientation = absl::GetFlag(FLAGS_edge_orientation);
+  c.tip_pose = absl::GetFlag(FLAGS_tip_pose);
   train::TrainOptions o;
   o.epochs = absl::GetFlag(FLAGS_epochs);
   o.batch_size = absl::GetFlag(FLAGS_batch);

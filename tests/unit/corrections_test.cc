@@ -69,6 +69,14 @@ TEST_F(CorrectionsTest, LabelsTheStatesThePolicyVisitsDeterministically) {
     ASSERT_FALSE(s.observation.instruction.empty());
     ASSERT_EQ(s.observation.overhead.rgb.size(), 64u * 64 * 3);
   }
+  // Each episode of a picking task tallies how its jaws first shut;
+  // press_button, which keeps them shut, tallies none.
+  EXPECT_EQ(a->first_grasps_by_task.count("press_button"), 0u);
+  for (const char* task : {"pick_place", "drawer"}) {
+    ASSERT_EQ(a->first_grasps_by_task.count(task), 1u) << task;
+    const FirstGrasps& g = a->first_grasps_by_task.at(task);
+    EXPECT_EQ(g.held + g.near + g.off + g.never, 2) << task;
+  }
   auto b = CollectCorrections(**policy, o);
   ASSERT_TRUE(b.ok()) << b.status();
   ASSERT_EQ(b->samples.size(), a->samples.size());

@@ -1,6 +1,7 @@
 #include "actioncache/train/corrections.h"
 
 #include <algorithm>
+#include <cmath>
 #include <memory>
 
 #include "absl/strings/str_cat.h"
@@ -20,13 +21,56 @@ struct Job {
   uint64_t index = 0;
 };
 
+// The jaws' joint below this counts as shut (as the tasks have it).
+constexpr double kJawsShut = 0.3;
+
 struct Robot {
   Job job;
   std::unique_ptr<sim::Task> task;
   std::unique_ptr<sim::ExpertCorrector> expert;
   int calls = 0;
   sim::StepResult result;
+  bool grasps = false;  // whether the task is one of picking something up
+  enum class Grasp { kNone, kHeld, kNear, kOff } first_grasp = Grasp::kNone;
 };
+
+// Whether the expert's plan shuts the jaws on something: a waypoint with
+// them shut after one with them open (press_button keeps them shut).
+bool Grasps(const sim::Task& task) {
+  const std::vector<sim::Waypoint> w = task.ExpertWaypoints(0);
+  for (size_t k = 1; k < w.size(); ++k) {
+    if (w[k - 1].gripper >= kJawsShut && w[k].gripper < kJawsShut) return true;
+  }
+  return false;
+}
+
+// Records how the jaws first shut, after a step that shut them.
+void GradeFirstGrasp(Robot& r, bool were_shut) {
+  const sim::Joints& q = r.task->scene().joints;
+  if (!r.grasps || r.first_grasp != Robot::Grasp::kNone || were_shut ||
+      q[sim::kGripper] >= kJawsShut) {
+    return;
+  }
+  if (r.task->HoldsTarget()) {
+    r.first_grasp = Robot::Grasp::kHeld;
+    return;
+  }
+  const std::vector<sim::Waypoint> w = r.task->ExpertWaypoints(0);
+  const sim::Vec3 tip = sim::ForwardKinematics(q).tip;
+  const bool near = !w.empty() && std::hypot(tip.x - w[0].tip.x,
+                                             tip.y - w[0].tip.y) <
+                                      FirstGrasps::kNear;
+  r.first_grasp = near ? Robot::Grasp::kNear : Robot::Grasp::kOff;
+}
+
+void Tally(const Robot& r, FirstGrasps& g) {
+  switch (r.first_grasp) {
+    case Robot::Grasp::kHeld: ++g.held; break;
+    case Robot::Grasp::kNear: ++g.near; break;
+    case Robot::Grasp::kOff: ++g.off; break;
+    case Robot::Grasp::kNone: ++g.never; break;
+  }
+}
 
 class BatchVelocity : public engine::VelocityFn {
  public:
@@ -57,6 +101,7 @@ absl::StatusOr<Robot> Start(const Job& job) {
   Robot r{job, sim::MakeTask(job.task), nullptr, 0, {}};
   if (!r.task) return absl::InvalidArgumentError(absl::StrCat("no task ", job.task));
   r.task->Reset(job.seed);
+  r.grasps = Grasps(*r.task);
   r.expert = std::make_unique<sim::ExpertCorrector>(*r.task);
   return r;
 }
@@ -116,7 +161,9 @@ void Execute(Robot& r, const std::vector<float>& chunk,
     }
     sim::Joints target;
     std::copy_n(chunk.begin() + k * kJoints, kJoints, target.begin());
+    const bool were_shut = r.task->scene().joints[sim::kGripper] < kJawsShut;
     r.result = r.task->Step(target);
+    GradeFirstGrasp(r, were_shut);
     r.expert->Track();
   }
 }
@@ -174,6 +221,7 @@ absl::StatusOr<CorrectionSet> CollectCorrections(
       ++out.episodes;
       out.successes += r.result.success;
       out.successes_by_task[r.job.task] += r.result.success;
+      if (r.grasps) Tally(r, out.first_grasps_by_task[r.job.task]);
     }
     robots.erase(std::remove_if(robots.begin(), robots.end(),
                                 [](const Robot& r) { return r.result.done; }),

@@ -14,6 +14,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
 #include "actioncache/common/splitmix64.h"
+#include "actioncache/sim/so101.h"
 #include "policy_script.h"
 
 namespace actioncache::train {
@@ -21,6 +22,7 @@ namespace {
 
 constexpr int kJoints = sim::kNumJoints;
 constexpr int kFreqs = 8;
+constexpr int kPoseTerms = 9;  // what the script's pose() returns per row
 
 void AddLinear(torch::jit::Module& m, const std::string& name, int64_t in,
                int64_t out) {
@@ -73,6 +75,18 @@ void AddGrid(torch::jit::Module& m, int64_t side) {
                     r.repeat_interleave(side).view({1, 1, -1}));
 }
 
+// Sobel x and y kernels for each colour channel (a grouped conv), and the
+// means over each grid cell's 4 x 4 pixels and then over 3 x 3 cells, for
+// the script's orientation().
+void AddOrientationKernels(torch::jit::Module& m) {
+  const at::Tensor sx = torch::tensor({-1.0f, 0.0f, 1.0f, -2.0f, 0.0f, 2.0f,
+                                       -1.0f, 0.0f, 1.0f}).view({3, 3});
+  m.register_buffer("sobel", torch::stack({sx, sx.t()}).repeat({3, 1, 1})
+                                 .view({6, 1, 3, 3}).contiguous());
+  m.register_buffer("pool", torch::full({5, 1, 4, 4}, 1.0 / 16));
+  m.register_buffer("blur", torch::full({5, 1, 3, 3}, 1.0 / 9));
+}
+
 torch::jit::Module Build(const FlowPolicyConfig& c,
                          const std::vector<std::string>& vocab,
                          KeySource key_source) {
@@ -91,12 +105,23 @@ torch::jit::Module Build(const FlowPolicyConfig& c,
                          false);
   }
   AddGrid(m, (c.image_size + 3) / 4);
+  if (c.edge_orientation) AddOrientationKernels(m);
   m.register_parameter("kp_gain", torch::full({1}, 10.0), false);
   m.register_parameter("shape_gain", torch::full({1}, 2.0), false);
   // Per camera and map: keypoint x, y, the elongation (sxx - syy, sxy) of
-  // a softer map; plus the pooled features.
-  const int64_t feat = 2 * (5 * ch);
-  AddLinear(m, "e1", feat + kJoints + static_cast<int64_t>(vocab.size()),
+  // a softer map (and four edge orientation terms); plus the pooled
+  // features.
+  const int64_t feat = 2 * ((c.edge_orientation ? 9 : 5) * ch);
+  int64_t pose_terms = 0;
+  if (c.tip_pose) {
+    m.register_buffer("arm", torch::tensor({sim::kArm.shoulder_r,
+                                            sim::kArm.shoulder_z, sim::kArm.upper,
+                                            sim::kArm.lower, sim::kArm.tool},
+                                           torch::kFloat));
+    pose_terms = kPoseTerms;
+  }
+  AddLinear(m, "e1",
+            feat + kJoints + pose_terms + static_cast<int64_t>(vocab.size()),
             c.cond_dim);
   AddLinear(m, "e2", c.cond_dim, c.cond_dim);
   AddLinear(m, "h0", c.horizon * kJoints + c.cond_dim + 2 * kFreqs,
@@ -108,7 +133,8 @@ torch::jit::Module Build(const FlowPolicyConfig& c,
   std::vector<float> freqs;
   for (int i = 0; i < kFreqs; ++i) freqs.push_back(std::pow(2.0f, i));
   m.register_buffer("freqs", torch::tensor(freqs));
-  m.define(PolicyScript(key_source) + VelocityScript(c.head_layers));
+  m.define(PolicyScript(key_source, {c.edge_orientation, c.tip_pose}) +
+           VelocityScript(c.head_layers));
   return m;
 }
 
@@ -139,6 +165,8 @@ FlowPolicyConfig ConfigOf(const torch::jit::Module& m,
   c.conv_channels = static_cast<int>(m.attr("o3_w").toTensor().size(0));
   c.cond_dim = static_cast<int>(m.attr("e2_w").toTensor().size(0));
   c.head_hidden = static_cast<int>(m.attr("h0_w").toTensor().size(1));
+  c.edge_orientation = m.hasattr("sobel");
+  c.tip_pose = m.hasattr("arm");
   c.head_layers = 0;
   while (m.hasattr(absl::StrCat("h", c.head_layers, "_w"))) ++c.head_layers;
   vocab.clear();
@@ -157,13 +185,19 @@ absl::StatusOr<torch::jit::Module> StartFrom(const std::string& path,
   const FlowPolicyConfig s = ConfigOf(saved, vocab);
   if (s.horizon != c.horizon || s.image_size != c.image_size ||
       s.conv_channels != c.conv_channels || s.cond_dim != c.cond_dim ||
-      s.head_hidden != c.head_hidden || s.head_layers != c.head_layers) {
+      s.head_hidden != c.head_hidden || s.head_layers != c.head_layers ||
+      s.edge_orientation != c.edge_orientation || s.tip_pose != c.tip_pose) {
     return absl::InvalidArgumentError(
         absl::StrCat(path, " was built with another configuration"));
   }
   torch::jit::Module m = Build(c, vocab, KeySource::kEncoderOutputs);
   torch::NoGradGuard no_grad;
   for (const auto& p : saved.named_parameters()) {
+    if (!m.hasattr(p.name) ||
+        m.attr(p.name).toTensor().sizes() != p.value.sizes()) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          path, " has a parameter ", p.name, " this encoder does not"));
+    }
     m.attr(p.name).toTensor().copy_(p.value);
   }
   return m;
@@ -233,7 +267,19 @@ at::Tensor Loss(torch::jit::Module& m, const Batch& batch, int k) {
 
 }  // namespace
 
-std::string PolicyScript(KeySource source) {
+namespace {
+
+// `s` with its one `from` replaced by `to` (the script pieces are fixed,
+// so a missing one is a programming error).
+void ReplaceOnce(std::string& s, const std::string& from, const std::string& to) {
+  const size_t at = s.find(from);
+  if (at == std::string::npos) throw std::logic_error("script piece " + from);
+  s.replace(at, from.size(), to);
+}
+
+}  // namespace
+
+std::string PolicyScript(KeySource source, EncoderTerms terms) {
   std::string s = kPolicyScript;
   const std::string expr =
       source == KeySource::kEncoderOutputs
@@ -241,7 +287,28 @@ std::string PolicyScript(KeySource source) {
           : "torch.cat([overhead.reshape(overhead.shape[0], -1).float() / "
             "255.0, wrist.reshape(wrist.shape[0], -1).float() / 255.0, "
             "state, words], 1)";
-  s.replace(s.find("KEY_SOURCE"), std::strlen("KEY_SOURCE"), expr);
+  ReplaceOnce(s, "KEY_SOURCE", expr);
+  if (terms.edge_orientation) {
+    const std::string scaled = "    x = img.permute(0, 3, 1, 2).float() / 255.0\n";
+    ReplaceOnce(s, scaled, scaled + "    o = self.orientation(x)\n");
+    ReplaceOnce(s,
+                "    return torch.cat([kx, ky, 10.0 * (sxx - syy), 20.0 * sxy, "
+                "pooled], 1)",
+                "    # The edges' orientation where each keypoint map lies, "
+                "normalised by\n"
+                "    # their energy there: 4 terms per map, each in [-1, 1].\n"
+                "    at = torch.bmm(p, o.transpose(1, 2))\n"
+                "    turn = at[:, :, 0:4] / (at[:, :, 4:5] + 1e-3)\n"
+                "    return torch.cat([kx, ky, 10.0 * (sxx - syy), 20.0 * sxy,\n"
+                "                      turn.reshape(turn.shape[0], -1), "
+                "pooled], 1)");
+    s += kOrientationScript;
+  }
+  if (terms.tip_pose) {
+    ReplaceOnce(s, "torch.cat([f, state, words], 1)",
+                "torch.cat([f, state, self.pose(state), words], 1)");
+    s += kPoseScript;
+  }
   return s;
 }
 
@@ -403,6 +470,50 @@ absl::StatusOr<TrainReport> TrainFlowPolicy(
   } catch (const std::exception& e) {
     return absl::InternalError(absl::StrCat("training failed: ", e.what()));
   }
+}
+
+namespace {
+
+// The smallest policy for images of `image_size`, to run one of the
+// encoder's fixed (weightless) methods.
+torch::jit::Module FixedPartsOnly(int image_size) {
+  FlowPolicyConfig c;
+  c.image_size = image_size;
+  c.conv_channels = 2;
+  c.cond_dim = c.head_hidden = 2;
+  c.head_layers = 1;
+  c.edge_orientation = c.tip_pose = true;
+  return Build(c, {"word"}, KeySource::kEncoderOutputs);
+}
+
+std::vector<float> ToVector(const at::Tensor& t) {
+  const at::Tensor c = t.contiguous();
+  return std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
+}
+
+}  // namespace
+
+absl::StatusOr<std::vector<float>> EdgeOrientationMaps(const sim::Image& image) {
+  if (image.height != image.width || image.height <= 0 ||
+      image.rgb.size() != static_cast<size_t>(image.height) * image.width * 3) {
+    return absl::InvalidArgumentError("need a square RGB image");
+  }
+  torch::jit::Module m = FixedPartsOnly(image.height);
+  torch::NoGradGuard no_grad;
+  const at::Tensor x =
+      torch::from_blob(const_cast<uint8_t*>(image.rgb.data()),
+                       {1, image.height, image.width, 3}, torch::kUInt8)
+          .permute({0, 3, 1, 2})
+          .to(torch::kFloat) / 255.0;
+  return ToVector(m.run_method("orientation", x).toTensor());
+}
+
+std::vector<float> PoseTerms(const sim::Joints& q) {
+  torch::jit::Module m = FixedPartsOnly(8);
+  torch::NoGradGuard no_grad;
+  std::vector<float> state(q.begin(), q.end());
+  return ToVector(m.run_method("pose", torch::tensor(state).view({1, -1}))
+                      .toTensor());
 }
 
 absl::Status SaveWithInputKeys(const std::string& trained_path,

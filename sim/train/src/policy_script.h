@@ -12,7 +12,10 @@
 // flat), the elongation of each map under a softer gain (the second
 // moments sxx - syy and sxy: which way a block lies), and the globally
 // pooled features; the head sees the noisy chunk relative to the current
-// joint state.
+// joint state. Optional (FlowPolicyConfig): the orientation of the edges
+// under each keypoint map (kOrientationScript), and the tip's pose by
+// forward kinematics for the condition (kPoseScript); PolicyScript splices
+// them in, and leaves the script as it is without them.
 #ifndef ACTIONCACHE_TRAIN_SRC_POLICY_SCRIPT_H_
 #define ACTIONCACHE_TRAIN_SRC_POLICY_SCRIPT_H_
 
@@ -71,10 +74,62 @@ def encode(self, obs: Dict[str, Tensor], instruction: str) -> Dict[str, Tensor]:
 
 )";
 
+inline constexpr char kOrientationScript[] = R"(
+# Edge orientation maps on the keypoint grid: with g the Sobel gradient of
+# each colour channel and z = (gx + i gy)^2 (e = |g|^2), the doubled
+# angle z (edges modulo a half turn: a block's long side) and z^2 / e
+# (modulo a quarter turn: a square's faces, whose second moments are the
+# same at every angle), summed over channels, pooled per grid cell and
+# blurred over the neighbouring cells, and the edge energy e. The image's
+# own border is no edge.
+def orientation(self, x: Tensor) -> Tensor:
+    g = torch.conv2d(x, self.sobel, None, [1, 1], [0, 0], [1, 1], 3)
+    g = g.reshape(g.shape[0], 3, 2, g.shape[2], g.shape[3])
+    gx = g[:, :, 0]
+    gy = g[:, :, 1]
+    a = gx * gx - gy * gy
+    b = 2.0 * gx * gy
+    e = gx * gx + gy * gy
+    n = e + 1e-6
+    o = torch.stack([a.sum(1), b.sum(1), ((a * a - b * b) / n).sum(1),
+                     (2.0 * a * b / n).sum(1), e.sum(1)], 1)
+    # No edges in the outermost pixels (rather than the image's border).
+    o = torch.constant_pad_nd(o, [1, 1 + (4 - x.shape[3] % 4) % 4,
+                                  1, 1 + (4 - x.shape[2] % 4) % 4], 0.0)
+    o = torch.conv2d(o, self.pool, None, [4, 4], [0, 0], [1, 1], 5)
+    o = torch.conv2d(o, self.blur, None, [1, 1], [1, 1], [1, 1], 5)
+    return o.reshape(o.shape[0], 5, -1)
+)";
+
+inline constexpr char kPoseScript[] = R"(
+# Where the jaws are, by the arm's forward kinematics (self.arm: shoulder
+# offset and height, upper arm, forearm, tool): the tip's x, y, z in
+# decimetres and the grasp yaw (pan + roll) as cos and sin, also doubled
+# and quadrupled (the jaws' half- and quarter-turn symmetries).
+def pose(self, q: Tensor) -> Tensor:
+    a = self.arm
+    lift = q[:, 1]
+    elbow = lift + q[:, 2]
+    wrist = elbow + q[:, 3]
+    r = a[0] + a[2] * torch.sin(lift) + a[3] * torch.sin(elbow) + a[4] * torch.sin(wrist)
+    z = a[1] + a[2] * torch.cos(lift) + a[3] * torch.cos(elbow) + a[4] * torch.cos(wrist)
+    yaw = q[:, 0] + q[:, 4]
+    return torch.stack([10.0 * r * torch.cos(q[:, 0]),
+                        10.0 * r * torch.sin(q[:, 0]), 10.0 * z,
+                        torch.cos(yaw), torch.sin(yaw),
+                        torch.cos(2.0 * yaw), torch.sin(2.0 * yaw),
+                        torch.cos(4.0 * yaw), torch.sin(4.0 * yaw)], 1)
+)";
+
 // The encoder methods with key_source made from the encoder's outputs
-// (features and condition) or from its inputs (pixels, state, words).
+// (features and condition) or from its inputs (pixels, state, words), with
+// the optional edge orientation and tip pose terms.
 enum class KeySource { kEncoderOutputs, kEncoderInputs };
-std::string PolicyScript(KeySource source);
+struct EncoderTerms {
+  bool edge_orientation = false;
+  bool tip_pose = false;
+};
+std::string PolicyScript(KeySource source, EncoderTerms terms);
 
 // velocity(x, tau, cond) with hidden layers h0 .. h{layers-1}.
 std::string VelocityScript(int layers);

@@ -59,6 +59,15 @@ std::optional<Joints> InverseKinematicsDown(const Vec3& tip, double roll,
 // Home posture: arm folded up and back, gripper open.
 Joints HomeJoints();
 
+// The arm's geometry in metres: the shoulder joint's offset out from the
+// pan axis and its height, the upper arm, the forearm, and wrist flex to
+// the tip between the jaws. ForwardKinematics uses these.
+struct ArmGeometry {
+  double shoulder_r = 0.030, shoulder_z = 0.149;
+  double upper = 0.1164, lower = 0.135, tool = 0.159;
+};
+inline constexpr ArmGeometry kArm{};
+
 inline constexpr double kGripperOpen = 1.2;
 inline constexpr double kGripperClosed = 0.0;
 

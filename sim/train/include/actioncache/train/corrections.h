@@ -32,10 +32,21 @@ struct CorrectionOptions {
   uint64_t noise_seed = 0;
 };
 
+// How the policy's jaws first shut in an episode: holding the body the
+// instruction names, within `near` of it (sim::Task::ExpertWaypoints'
+// first spot) without holding it (the wrong roll, too high), further
+// away, or never.
+struct FirstGrasps {
+  static constexpr double kNear = 0.02;  // m, the grasps' reach
+  int held = 0, near = 0, off = 0, never = 0;
+};
+
 struct CorrectionSet {
   std::vector<sim::DemoSample> samples;  // visited states, expert chunks
   int episodes = 0, successes = 0;       // of the policy
   std::map<std::string, int> successes_by_task;
+  // Of the tasks whose expert shuts the jaws on something.
+  std::map<std::string, FirstGrasps> first_grasps_by_task;
 };
 
 // Runs the policy on every layout of every task and labels its states.

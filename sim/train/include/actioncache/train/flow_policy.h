@@ -5,8 +5,11 @@
 //
 //   encoder   two cameras (uint8 [S, S, 3]) -> 2 strided convs and a
 //             spatial-softmax keypoint conv each (keypoints and the
-//             maps' elongation), plus pooled features;
-//             [features, joint state, bag of instruction words] -> MLP
+//             maps' elongation; optionally the orientation of the edges
+//             under them, modulo a half and a quarter turn), plus pooled
+//             features;
+//             [features, joint state, (optionally the tip's pose,
+//             PoseTerms), bag of instruction words] -> MLP
 //             -> condition c; key_source = [camera features, c]
 //   head      denoise(x, tau, c) = state + MLP over [x - state (H x 6), c,
 //             sin/cos(tau)]: the clean chunk a^ as an offset from the
@@ -32,6 +35,8 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "actioncache/sim/demos.h"
+#include "actioncache/sim/render.h"
+#include "actioncache/sim/so101.h"
 
 namespace actioncache::train {
 
@@ -44,6 +49,11 @@ struct FlowPolicyConfig {
   int cond_dim = 256;
   int head_hidden = 1024;
   int head_layers = 3;
+  // Optional encoder terms: the orientation of the edges under each
+  // keypoint map (EdgeOrientationMaps), and the tip's pose by forward
+  // kinematics in the condition (PoseTerms).
+  bool edge_orientation = false;
+  bool tip_pose = false;
   std::vector<std::string> vocab;  // instruction words; empty: from demos
 };
 
@@ -83,6 +93,18 @@ absl::StatusOr<TrainReport> TrainFlowPolicy(
 // TrainOptions::inputs_key_out writes), without training.
 absl::Status SaveWithInputKeys(const std::string& trained_path,
                                const std::string& out_path);
+
+// The encoder's edge orientation maps of one camera image, as the policy
+// computes them: 5 maps of G x G grid cells (G = (size + 3) / 4), flat,
+// map-major: the doubled edge angle (cos, sin; a block's long side), the
+// quadrupled one (cos, sin; a square's faces), each weighted by edge
+// energy, and the energy. Needs a square image.
+absl::StatusOr<std::vector<float>> EdgeOrientationMaps(const sim::Image& image);
+
+// What the encoder reads from the joint state `q` about the jaws: the
+// tip's x, y, z in decimetres by forward kinematics, and cos, sin of the
+// grasp yaw, of twice and of four times it (9 terms).
+std::vector<float> PoseTerms(const sim::Joints& q);
 
 // The words of every instruction in `demos`, sorted.
 std::vector<std::string> InstructionVocabulary(
