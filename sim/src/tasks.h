@@ -35,9 +35,6 @@ bool GraspHolds(const GraspRule& rule, const ArmPose& pose, const Body& body);
 // A held body follows the tip, hanging `below` it (never under the table).
 void CarryWith(const ArmPose& pose, double below, Body& body);
 
-// Whether the jaws are shut far enough to hold (or have let go of) a body.
-inline bool JawsClosed(const Joints& q) { return q[kGripper] < 0.3; }
-
 // Steps the wrist takes to turn from roll `from` to `to` at full speed,
 // the hold of a waypoint that only turns the jaws.
 inline int TurnSteps(double from, double to) {

@@ -10,18 +10,10 @@
 
 #include "actioncache/engine/torchscript_backend.h"
 #include "actioncache/train/flow_policy.h"
+#include "tiny_policy_config.h"
 
 namespace actioncache::train {
 namespace {
-
-FlowPolicyConfig Tiny() {
-  FlowPolicyConfig c;
-  c.conv_channels = 8;
-  c.cond_dim = 32;
-  c.head_hidden = 64;
-  c.head_layers = 2;
-  return c;
-}
 
 std::vector<sim::DemoSample> Demos() {
   sim::DemoOptions d;
@@ -44,7 +36,7 @@ class CorrectionsTest : public ::testing::Test {
   static void SetUpTestSuite() {
     path_ = new std::string(::testing::TempDir() + "/corrections_tiny.pt");
     std::ostringstream log;
-    ASSERT_TRUE(TrainFlowPolicy(Tiny(), Demos(), Quick(4), *path_, log).ok());
+    ASSERT_TRUE(TrainFlowPolicy(TinyPolicyConfig(), Demos(), Quick(4), *path_, log).ok());
   }
   static void TearDownTestSuite() { delete path_; }
   static std::string* path_;
@@ -95,16 +87,16 @@ TEST_F(CorrectionsTest, FineTuningStartsFromTheSavedWeights) {
   std::ostringstream log;
   TrainOptions o = Quick(1);
   o.seed = 5;
-  auto fresh = TrainFlowPolicy(Tiny(), demos, o,
+  auto fresh = TrainFlowPolicy(TinyPolicyConfig(), demos, o,
                                ::testing::TempDir() + "/fresh.pt", log);
   ASSERT_TRUE(fresh.ok()) << fresh.status();
   o.init_from = *path_;
-  auto tuned = TrainFlowPolicy(Tiny(), demos, o,
+  auto tuned = TrainFlowPolicy(TinyPolicyConfig(), demos, o,
                                ::testing::TempDir() + "/tuned.pt", log);
   ASSERT_TRUE(tuned.ok()) << tuned.status();
   EXPECT_LT(tuned->first_epoch_loss, 0.8 * fresh->first_epoch_loss);
 
-  FlowPolicyConfig wider = Tiny();
+  FlowPolicyConfig wider = TinyPolicyConfig();
   wider.head_hidden = 96;
   EXPECT_FALSE(TrainFlowPolicy(wider, demos, o,
                                ::testing::TempDir() + "/bad.pt", log).ok());

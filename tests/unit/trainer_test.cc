@@ -11,6 +11,7 @@
 #include "actioncache/engine/torchscript_backend.h"
 #include "actioncache/sim/so101.h"
 #include "actioncache/train/corrections.h"
+#include "tiny_policy_config.h"
 
 namespace actioncache::train {
 namespace {
@@ -23,11 +24,7 @@ TEST(TrainerTest, TinyPolicyLearnsAndServes) {
   sim::DemoSet demos = sim::CollectDemos(d);
   ASSERT_EQ(demos.successes, demos.episodes);
   ASSERT_GT(demos.samples.size(), 50u);
-  FlowPolicyConfig c;
-  c.conv_channels = 8;
-  c.cond_dim = 32;
-  c.head_hidden = 64;
-  c.head_layers = 2;
+  const FlowPolicyConfig c = TinyPolicyConfig();
   TrainOptions o;
   o.epochs = 6;
   o.batch_size = 16;
@@ -105,11 +102,7 @@ TEST(TrainerTest, OptionalEncoderTermsTrainServeAndRekey) {
   d.every = 4;
   d.perturb_probability = 0;
   const sim::DemoSet demos = sim::CollectDemos(d);
-  FlowPolicyConfig c;
-  c.conv_channels = 8;
-  c.cond_dim = 32;
-  c.head_hidden = 32;
-  c.head_layers = 1;
+  FlowPolicyConfig c = TinyPolicyConfig();
   c.edge_orientation = c.tip_pose = true;
   TrainOptions o;
   o.epochs = 1;

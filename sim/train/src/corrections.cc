@@ -21,9 +21,6 @@ struct Job {
   uint64_t index = 0;
 };
 
-// The jaws' joint below this counts as shut (as the tasks have it).
-constexpr double kJawsShut = 0.3;
-
 struct Robot {
   Job job;
   std::unique_ptr<sim::Task> task;
@@ -39,7 +36,9 @@ struct Robot {
 bool Grasps(const sim::Task& task) {
   const std::vector<sim::Waypoint> w = task.ExpertWaypoints(0);
   for (size_t k = 1; k < w.size(); ++k) {
-    if (w[k - 1].gripper >= kJawsShut && w[k].gripper < kJawsShut) return true;
+    if (!sim::JawsClosed(w[k - 1].gripper) && sim::JawsClosed(w[k].gripper)) {
+      return true;
+    }
   }
   return false;
 }
@@ -48,7 +47,7 @@ bool Grasps(const sim::Task& task) {
 void GradeFirstGrasp(Robot& r, bool were_shut) {
   const sim::Joints& q = r.task->scene().joints;
   if (!r.grasps || r.first_grasp != Robot::Grasp::kNone || were_shut ||
-      q[sim::kGripper] >= kJawsShut) {
+      !sim::JawsClosed(q)) {
     return;
   }
   if (r.task->HoldsTarget()) {
@@ -161,7 +160,7 @@ void Execute(Robot& r, const std::vector<float>& chunk,
     }
     sim::Joints target;
     std::copy_n(chunk.begin() + k * kJoints, kJoints, target.begin());
-    const bool were_shut = r.task->scene().joints[sim::kGripper] < kJawsShut;
+    const bool were_shut = sim::JawsClosed(r.task->scene().joints);
     r.result = r.task->Step(target);
     GradeFirstGrasp(r, were_shut);
     r.expert->Track();

@@ -71,6 +71,11 @@ inline constexpr ArmGeometry kArm{};
 inline constexpr double kGripperOpen = 1.2;
 inline constexpr double kGripperClosed = 0.0;
 
+// Whether jaws at `gripper` (the joint's angle) are shut far enough to
+// hold (or have let go of) a body.
+inline bool JawsClosed(double gripper) { return gripper < 0.3; }
+inline bool JawsClosed(const Joints& q) { return JawsClosed(q[kGripper]); }
+
 }  // namespace actioncache::sim
 
 #endif  // ACTIONCACHE_SIM_SO101_H_
