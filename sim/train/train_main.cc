@@ -29,6 +29,10 @@ ABSL_FLAG(double, arrival_push_scale, 0.08,
           "size of a push on arrival, rad per joint");
 ABSL_FLAG(bool, hold_jaws_in_pushes, false,
           "push the expert only while its jaws are still, holding them");
+ABSL_FLAG(double, hesitate_probability, 0,
+          "chance per demo episode that the expert first follows its "
+          "modes' average where they part, then recovers in its own mode");
+ABSL_FLAG(int32_t, hesitate_steps, 8, "longest such hesitation, steps");
 ABSL_FLAG(int32_t, epochs, 20, "training epochs");
 ABSL_FLAG(int32_t, batch, 64, "batch size");
 ABSL_FLAG(double, lr, 1e-3, "Adam learning rate");
@@ -136,11 +140,14 @@ int main(int argc, char** argv) {
   d.arrival_push_probability = absl::GetFlag(FLAGS_arrival_push_probability);
   d.arrival_push_scale = absl::GetFlag(FLAGS_arrival_push_scale);
   d.hold_jaws_in_pushes = absl::GetFlag(FLAGS_hold_jaws_in_pushes);
+  d.hesitate_probability = absl::GetFlag(FLAGS_hesitate_probability);
+  d.hesitate_steps = absl::GetFlag(FLAGS_hesitate_steps);
   const absl::Time start = absl::Now();
   sim::DemoSet demos = sim::CollectDemos(d);
   std::cout << "demonstrations: " << demos.successes << "/" << demos.episodes
             << " expert episodes succeeded, " << demos.samples.size()
-            << " samples, " << demos.perturbations << " pushes ("
+            << " samples, " << demos.perturbations << " pushes, "
+            << demos.hesitations << " hesitations ("
             << absl::FormatDuration(absl::Now() - start) << ")" << std::endl;
   if (!absl::GetFlag(FLAGS_correct_with).empty()) {
     const absl::Status s = AddCorrections(d, demos.samples);

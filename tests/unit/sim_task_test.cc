@@ -242,5 +242,42 @@ TEST(DemosTest, ArrivalPushesComeOnlyWhileReachingWithOpenJaws) {
   EXPECT_GE(d.successes, d.episodes - 1);
 }
 
+// How many samples show the arm at its home posture (each episode's first
+// step, unless something moved the arm before it was kept).
+int SamplesAtHome(const DemoSet& d) {
+  int n = 0;
+  for (const DemoSample& s : d.samples) {
+    bool home = true;
+    for (int j = 0; j < kNumJoints; ++j) {
+      home = home && std::abs(s.observation.state[j] - HomeJoints()[j]) < 1e-6;
+    }
+    n += home;
+  }
+  return n;
+}
+
+TEST(DemosTest, HesitationsStartWhereTheModesPartAndAreNotKept) {
+  DemoOptions o;
+  o.layouts = 10;
+  o.perturb_probability = 0;
+  o.tasks = {"press_button"};  // the modes part at the first waypoint
+  const DemoSet plain = CollectDemos(o);
+  o.hesitate_probability = 1;
+  const DemoSet hesitant = CollectDemos(o);
+  EXPECT_EQ(plain.hesitations, 0);
+  EXPECT_EQ(SamplesAtHome(plain), plain.successes);
+  EXPECT_EQ(hesitant.hesitations, hesitant.episodes);
+  EXPECT_GE(hesitant.successes, hesitant.episodes * 7 / 10);
+  // The hesitation comes first and is left out; the recovery is kept.
+  EXPECT_EQ(SamplesAtHome(hesitant), 0);
+  ASSERT_FALSE(hesitant.samples.empty());
+  // pick_place's modes part above the block, after the reach from home.
+  o.tasks = {"pick_place"};
+  const DemoSet pick = CollectDemos(o);
+  EXPECT_EQ(pick.hesitations, pick.episodes);
+  EXPECT_EQ(SamplesAtHome(pick), pick.successes);
+  EXPECT_GE(pick.successes, pick.episodes * 7 / 10);
+}
+
 }  // namespace
 }  // namespace actioncache::sim

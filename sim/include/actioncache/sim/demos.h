@@ -6,7 +6,10 @@
 // for a few steps and replans from there; the pushed steps are not kept,
 // the recovery is (noise injection in the manner of DART). Pushes come at
 // random steps and, optionally, as the arm reaches a waypoint on its way
-// to an object.
+// to an object. Optionally, too, the expert hesitates where its two modes
+// part: it follows their average for a few steps (not kept) before it
+// goes on in its own mode from there (kept), so the data shows how to
+// leave the states between the modes that a policy's sample can reach.
 #ifndef ACTIONCACHE_SIM_DEMOS_H_
 #define ACTIONCACHE_SIM_DEMOS_H_
 
@@ -49,12 +52,18 @@ struct DemoOptions {
   // Pushes only while the jaws are still, holding them meanwhile, so that
   // no push makes the expert grasp or drop at random.
   bool hold_jaws_in_pushes = false;
+  // Chance per episode that the expert, where its mode's waypoints first
+  // differ from the average's, follows the average's plan for 1 to
+  // hesitate_steps steps, then replans in its own mode from there.
+  double hesitate_probability = 0;
+  int hesitate_steps = 8;
 };
 
 struct DemoSet {
   std::vector<DemoSample> samples;
   int episodes = 0, successes = 0;
   int perturbations = 0;  // pushes in the episodes (kept or not)
+  int hesitations = 0;    // detours along the modes' average (kept or not)
 };
 
 DemoSet CollectDemos(const DemoOptions& options);
