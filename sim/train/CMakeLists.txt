@@ -7,12 +7,19 @@ target_link_libraries(ac_trainer PUBLIC ac_sim absl::status absl::statusor
   PRIVATE ${TORCH_LIBRARIES} absl::strings absl::str_format)
 
 # ac_corrections: a trained policy runs the tasks in process through the
-# engine and the expert labels what it visits (DAgger). No LibTorch headers.
-add_library(ac_corrections src/corrections.cc)
+# engine and the expert labels what it visits (DAgger), or draws chunks
+# between the expert's modes. No LibTorch headers.
+add_library(ac_corrections src/corrections.cc src/between_modes.cc
+  src/sampling.cc)
 target_include_directories(ac_corrections PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(ac_corrections PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(ac_corrections PUBLIC ac_sim ac_engine PRIVATE absl::strings)
 
 add_executable(train_policy train_main.cc)
 target_link_libraries(train_policy PRIVATE ac_trainer ac_corrections
   ac_engine_torch absl::flags absl::flags_parse absl::flags_usage absl::strings
   absl::time)
+
+add_executable(between_modes between_modes_main.cc)
+target_link_libraries(between_modes PRIVATE ac_corrections ac_engine_torch
+  absl::flags absl::flags_parse absl::flags_usage absl::strings)

@@ -1,7 +1,8 @@
 // Corrections (DAgger) with a real, tiny trained policy: every visited
 // state the expert can plan from is labelled with a whole chunk, the
 // collection is deterministic, and fine-tuning starts from the saved
-// weights rather than from scratch.
+// weights rather than from scratch; chunks drawn between the expert's
+// modes are counted.
 #include "actioncache/train/corrections.h"
 
 #include <gtest/gtest.h>
@@ -9,6 +10,7 @@
 #include <sstream>
 
 #include "actioncache/engine/torchscript_backend.h"
+#include "actioncache/train/between_modes.h"
 #include "actioncache/train/flow_policy.h"
 #include "tiny_policy_config.h"
 
@@ -110,6 +112,26 @@ TEST(CorrectionsObservationTest, MatchesTheModelContract) {
   EXPECT_EQ(e.tensors.at("overhead").shape, (std::vector<int64_t>{64, 64, 3}));
   EXPECT_EQ(e.tensors.at("state").data.size(), 6 * sizeof(float));
   EXPECT_EQ(e.instruction, task->instruction());
+}
+
+TEST_F(CorrectionsTest, DrawsChunksBetweenTheModesOfATaskWhoseModesPartFirst) {
+  auto policy = engine::LoadTorchScriptModel({*path_, "cpu", 1});
+  ASSERT_TRUE(policy.ok()) << policy.status();
+  BetweenModesOptions o;
+  o.layouts = 2;
+  o.samples = 3;
+  auto r = SampleBetweenModes(**policy, o);
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ(r->samples, 6);
+  EXPECT_GE(r->left, 0);
+  EXPECT_LE(r->left, r->samples);
+  // Nothing can end further toward a mode than the whole table.
+  o.leave = 1.0;
+  EXPECT_EQ(SampleBetweenModes(**policy, o)->left, 0);
+  // pick_place's modes share the reach and part only at the turn.
+  o.task = "pick_place";
+  EXPECT_EQ(SampleBetweenModes(**policy, o).status().code(),
+            absl::StatusCode::kInvalidArgument);
 }
 
 }  // namespace

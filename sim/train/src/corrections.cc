@@ -6,8 +6,8 @@
 
 #include "absl/strings/str_cat.h"
 #include "actioncache/common/splitmix64.h"
-#include "actioncache/engine/flow_sampler.h"
 #include "actioncache/sim/expert_corrector.h"
+#include "sampling.h"
 
 namespace actioncache::train {
 namespace {
@@ -71,21 +71,6 @@ void Tally(const Robot& r, FirstGrasps& g) {
   }
 }
 
-class BatchVelocity : public engine::VelocityFn {
- public:
-  BatchVelocity(engine::ModelBackend& model, const engine::EncodedBatch& batch)
-      : model_(model), batch_(batch) {}
-  absl::Status Velocity(absl::Span<const int> rows, absl::Span<const float> x,
-                        absl::Span<const float> tau,
-                        absl::Span<float> v) override {
-    return model_.Velocity(batch_, rows, x, tau, v);
-  }
-
- private:
-  engine::ModelBackend& model_;
-  const engine::EncodedBatch& batch_;
-};
-
 std::vector<Job> Jobs(const CorrectionOptions& o) {
   std::vector<Job> jobs;
   for (int l = 0; l < o.layouts; ++l) {
@@ -109,27 +94,16 @@ absl::StatusOr<Robot> Start(const Job& job) {
 absl::StatusOr<std::vector<std::vector<float>>> Act(
     engine::ModelBackend& policy, std::vector<Robot>& robots,
     const std::vector<sim::SimObservation>& seen, uint64_t noise_seed) {
-  const engine::ModelInfo& info = policy.info();
   std::vector<engine::Observation> obs;
   for (const sim::SimObservation& s : seen) obs.push_back(ToEngineObservation(s));
   std::vector<const engine::Observation*> batch;
   for (const engine::Observation& o : obs) batch.push_back(&o);
-  auto encoded = policy.Encode(batch);
-  if (!encoded.ok()) return encoded.status();
-  std::vector<engine::SampleRequest> requests;
+  std::vector<uint64_t> seeds;
   for (Robot& r : robots) {
-    const uint64_t seed = SplitMix64::Mix(
-        SplitMix64::Mix(noise_seed ^ r.job.index) + r.calls++);
-    requests.push_back({0, engine::GaussianNoise(seed, info.chunk_size()), {}});
+    seeds.push_back(SplitMix64::Mix(SplitMix64::Mix(noise_seed ^ r.job.index) +
+                                    r.calls++));
   }
-  BatchVelocity velocity(policy, **encoded);
-  auto results = engine::SampleBatch(velocity, info.time_convention,
-                                     info.num_steps, info.chunk_size(),
-                                     std::move(requests));
-  if (!results.ok()) return results.status();
-  std::vector<std::vector<float>> chunks;
-  for (engine::SampleResult& s : *results) chunks.push_back(std::move(s.actions));
-  return chunks;
+  return DrawChunks(policy, batch, seeds);
 }
 
 // What is left of `chunk` after `done` actions, padded with its last.
@@ -190,11 +164,8 @@ engine::Observation ToEngineObservation(const sim::SimObservation& o) {
 absl::StatusOr<CorrectionSet> CollectCorrections(
     engine::ModelBackend& policy, const CorrectionOptions& o) {
   const engine::ModelInfo& info = policy.info();
-  if (info.action_dim != kJoints || info.observation_spec.empty() ||
-      info.observation_spec[0].shape.empty()) {
-    return absl::InvalidArgumentError("not a policy for the simulated SO-101");
-  }
-  const int image_size = static_cast<int>(info.observation_spec[0].shape[0]);
+  auto image_size = SimImageSize(info);
+  if (!image_size.ok()) return image_size.status();
   const std::vector<Job> jobs = Jobs(o);
   CorrectionSet out;
   std::vector<Robot> robots;
@@ -208,12 +179,12 @@ absl::StatusOr<CorrectionSet> CollectCorrections(
     }
     if (robots.empty()) return out;
     std::vector<sim::SimObservation> seen;
-    for (Robot& r : robots) seen.push_back(sim::Observe(*r.task, image_size));
+    for (Robot& r : robots) seen.push_back(sim::Observe(*r.task, *image_size));
     auto chunks = Act(policy, robots, seen, o.noise_seed);
     if (!chunks.ok()) return chunks.status();
     for (size_t i = 0; i < robots.size(); ++i) {
       Execute(robots[i], (*chunks)[i], std::move(seen[i]), info.action_horizon,
-              image_size, o, out);
+              *image_size, o, out);
     }
     for (const Robot& r : robots) {
       if (!r.result.done) continue;

@@ -1,0 +1,82 @@
+#include "actioncache/train/between_modes.h"
+
+#include <cmath>
+
+#include "absl/strings/str_cat.h"
+#include "actioncache/common/splitmix64.h"
+#include "actioncache/sim/expert.h"
+#include "actioncache/sim/observation.h"
+#include "actioncache/train/corrections.h"
+#include "sampling.h"
+
+namespace actioncache::train {
+namespace {
+
+// Unit vector across the average's path, toward mode 0's first waypoint.
+absl::StatusOr<sim::Vec3> Across(const sim::Task& task) {
+  const sim::Vec3 a = task.ExpertWaypoints(-1)[0].tip;
+  const sim::Vec3 m = task.ExpertWaypoints(0)[0].tip;
+  const double dx = m.x - a.x, dy = m.y - a.y, n = std::hypot(dx, dy);
+  if (n < 1e-3) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        task.name(), ": the modes do not part at the first waypoint"));
+  }
+  return sim::Vec3{dx / n, dy / n, 0};
+}
+
+// Moves the arm `steps` steps along the average's plan to its first
+// waypoint.
+absl::Status FollowAverage(sim::Task& task, int steps) {
+  auto plan = sim::PlanThrough(task.scene().joints, {task.ExpertWaypoints(-1)[0]});
+  if (!plan.ok()) return plan.status();
+  for (int i = 0; i < steps; ++i) {
+    const sim::StepResult r = task.Step((*plan)[std::min<size_t>(i, plan->size() - 1)]);
+    if (r.done) return absl::AbortedError(r.reason);
+  }
+  return absl::OkStatus();
+}
+
+// How far the tip at a chunk's last targets lies toward a mode.
+double TowardAMode(const std::vector<float>& chunk, const sim::Task& task,
+                   const sim::Vec3& across) {
+  sim::Joints q;
+  const size_t last = chunk.size() - sim::kNumJoints;
+  for (int j = 0; j < sim::kNumJoints; ++j) q[j] = chunk[last + j];
+  const sim::Vec3 tip = sim::ForwardKinematics(q).tip;
+  const sim::Vec3 a = task.ExpertWaypoints(-1)[0].tip;
+  return std::abs((tip.x - a.x) * across.x + (tip.y - a.y) * across.y);
+}
+
+}  // namespace
+
+absl::StatusOr<BetweenModes> SampleBetweenModes(
+    engine::ModelBackend& policy, const BetweenModesOptions& o) {
+  auto image_size = SimImageSize(policy.info());
+  if (!image_size.ok()) return image_size.status();
+  BetweenModes out;
+  for (int l = 0; l < o.layouts; ++l) {
+    std::unique_ptr<sim::Task> task = sim::MakeTask(o.task);
+    if (!task) return absl::InvalidArgumentError(absl::StrCat("no task ", o.task));
+    task->Reset(o.first_seed + l);
+    auto across = Across(*task);
+    if (!across.ok()) return across.status();
+    if (absl::Status s = FollowAverage(*task, o.steps); !s.ok()) return s;
+    const engine::Observation obs =
+        ToEngineObservation(sim::Observe(*task, *image_size));
+    std::vector<uint64_t> seeds;
+    for (int s = 0; s < o.samples; ++s) {
+      seeds.push_back(SplitMix64::Mix(SplitMix64::Mix(o.noise_seed ^ l) + s));
+    }
+    // One copy of the state per draw.
+    const std::vector<const engine::Observation*> copies(o.samples, &obs);
+    auto chunks = DrawChunks(policy, copies, seeds);
+    if (!chunks.ok()) return chunks.status();
+    for (const std::vector<float>& c : *chunks) {
+      ++out.samples;
+      out.left += TowardAMode(c, *task, *across) >= o.leave;
+    }
+  }
+  return out;
+}
+
+}  // namespace actioncache::train
