@@ -67,7 +67,7 @@ class EpisodeRunner {
     auto plan = PlanFrom(task_.scene().joints, waypoints_, 0);
     if (!plan.ok()) return plan.status();
     // Drawn only when hesitations are on, so the pushes' draws stay the same.
-    bool may_hesitate = o_.hesitate_probability > 0 &&
+    bool may_hesitate = o_.hesitate_probability > 0 && Hesitates() &&
                         UniformIn(rng_, 0, 1) < o_.hesitate_probability;
     std::vector<DemoSample> samples;
     int step = 0;
@@ -127,6 +127,12 @@ class EpisodeRunner {
     offset_[kGripper] = task_.scene().joints[kGripper];  // held, not offset
     off_plan_ = o_.perturb_steps;
     detour_.clear();
+  }
+
+  bool Hesitates() const {
+    const auto& only = o_.hesitate_tasks;
+    return only.empty() ||
+           std::find(only.begin(), only.end(), task_.name()) != only.end();
   }
 
   // The first waypoint where the mode's plan and the average's differ.

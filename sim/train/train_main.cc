@@ -33,6 +33,8 @@ ABSL_FLAG(double, hesitate_probability, 0,
           "chance per demo episode that the expert first follows its "
           "modes' average where they part, then recovers in its own mode");
 ABSL_FLAG(int32_t, hesitate_steps, 8, "longest such hesitation, steps");
+ABSL_FLAG(std::string, hesitate_tasks, "",
+          "the tasks whose demos hesitate (comma-separated; empty: all)");
 ABSL_FLAG(int32_t, epochs, 20, "training epochs");
 ABSL_FLAG(int32_t, batch, 64, "batch size");
 ABSL_FLAG(double, lr, 1e-3, "Adam learning rate");
@@ -142,6 +144,8 @@ int main(int argc, char** argv) {
   d.hold_jaws_in_pushes = absl::GetFlag(FLAGS_hold_jaws_in_pushes);
   d.hesitate_probability = absl::GetFlag(FLAGS_hesitate_probability);
   d.hesitate_steps = absl::GetFlag(FLAGS_hesitate_steps);
+  d.hesitate_tasks = absl::StrSplit(absl::GetFlag(FLAGS_hesitate_tasks), ',',
+                                    absl::SkipEmpty());
   const absl::Time start = absl::Now();
   sim::DemoSet demos = sim::CollectDemos(d);
   std::cout << "demonstrations: " << demos.successes << "/" << demos.episodes

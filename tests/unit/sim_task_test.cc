@@ -277,6 +277,10 @@ TEST(DemosTest, HesitationsStartWhereTheModesPartAndAreNotKept) {
   EXPECT_EQ(pick.hesitations, pick.episodes);
   EXPECT_EQ(SamplesAtHome(pick), pick.successes);
   EXPECT_GE(pick.successes, pick.episodes * 7 / 10);
+  // Only the tasks named hesitate.
+  o.tasks = {"press_button", "pick_place"};
+  o.hesitate_tasks = {"pick_place"};
+  EXPECT_EQ(CollectDemos(o).hesitations, o.layouts);
 }
 
 }  // namespace

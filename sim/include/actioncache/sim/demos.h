@@ -57,6 +57,7 @@ struct DemoOptions {
   // hesitate_steps steps, then replans in its own mode from there.
   double hesitate_probability = 0;
   int hesitate_steps = 8;
+  std::vector<std::string> hesitate_tasks;  // the tasks that do; empty: all
 };
 
 struct DemoSet {
