@@ -87,10 +87,25 @@ void ExpertCorrector::Regress(int mode) {
   }
 }
 
+// Jaws that hold the body at this mode's grasp roll have grasped it,
+// however far from the spot they shut (the task's grasp reach is wider
+// than the expert's spot): on from the lift, rather than back to the spot
+// to open and grasp again. The modes' grasp rolls lie a quarter or a half
+// turn apart, so the roll tells which mode grasped.
+void ExpertCorrector::SkipHeldGrasp(int mode) {
+  const std::vector<Waypoint>& w = waypoints_[mode];
+  const size_t grasp = grasps_[mode].grasp;
+  size_t& k = next_[mode];
+  if (!task_.HoldsTarget() || grasp >= w.size() || k > grasp) return;
+  const double roll = task_.scene().joints[kRoll];
+  if (std::abs(WrapAngle(roll - w[grasp].roll)) < M_PI / 4) k = grasp + 1;
+}
+
 void ExpertCorrector::Track() {
   const Joints& q = task_.scene().joints;
   for (size_t m = 0; m < waypoints_.size(); ++m) {
     Regress(static_cast<int>(m));
+    SkipHeldGrasp(static_cast<int>(m));
     const std::vector<Waypoint>& w = waypoints_[m];
     size_t& k = next_[m];
     for (;;) {

@@ -128,6 +128,37 @@ TEST(CorrectorTest, AnArmThatTurnedAndDescendsEarlyIsToldToGoOnDown) {
   EXPECT_NEAR(At(*label, 0)[kGripper], kGripperOpen, 1e-6);  // then grasps
 }
 
+TEST(CorrectorTest, JawsThatHoldTheBlockOffTheSpotAreToldToLiftIt) {
+  // A policy shuts the jaws 1.5 cm along the block from the expert's spot,
+  // beyond the spot's reach but within the grasp's: the block is held, and
+  // the label carries it on instead of opening the jaws at the spot again.
+  std::unique_ptr<Task> task = MakeTask("pick_place");
+  task->Reset(4);
+  ExpertCorrector expert(*task);
+  const std::vector<Waypoint> w = task->ExpertWaypoints(0);
+  const double yaw = w[1].roll + std::atan2(w[2].tip.y, w[2].tip.x) - M_PI / 2;
+  const Vec3 off{w[2].tip.x + 0.015 * std::cos(yaw),
+                 w[2].tip.y + 0.015 * std::sin(yaw), w[2].tip.z};
+  auto path = PlanThrough(
+      task->scene().joints,
+      {{{off.x, off.y, w[1].tip.z}, w[1].roll, kGripperOpen, 0},
+       {off, w[1].roll, kGripperOpen, 0},
+       {off, w[1].roll, kGripperClosed, 12}});
+  ASSERT_TRUE(path.ok()) << path.status();
+  for (const Joints& q : *path) {
+    ASSERT_FALSE(task->Step(q).done);
+    expert.Track();
+  }
+  ASSERT_TRUE(task->HoldsTarget());
+  EXPECT_EQ(expert.next_waypoint(0), 4u);  // the lift after the grasp
+  auto label = expert.Label(task->scene().joints, {}, kHorizon);
+  ASSERT_TRUE(label.ok()) << label.status();
+  for (int k = 0; k < kHorizon; ++k) {
+    EXPECT_NEAR(At(*label, k)[kGripper], kGripperClosed, 1e-6) << "step " << k;
+  }
+  EXPECT_GT(ForwardKinematics(At(*label, kHorizon - 1)).tip.z, off.z + 0.02);
+}
+
 TEST(CorrectorTest, ADroppedBlockIsGraspedAgainWhereItLies) {
   std::unique_ptr<Task> task = MakeTask("pick_place");
   task->Reset(2);

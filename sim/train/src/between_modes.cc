@@ -12,8 +12,14 @@
 namespace actioncache::train {
 namespace {
 
-// Unit vector across the average's path, toward mode 0's first waypoint.
-absl::StatusOr<sim::Vec3> Across(const sim::Task& task) {
+// The average's first waypoint and the unit vector across its path,
+// toward mode 0's first waypoint.
+struct Midline {
+  sim::Vec3 average;
+  sim::Vec3 across;
+};
+
+absl::StatusOr<Midline> MidlineOf(const sim::Task& task) {
   const sim::Vec3 a = task.ExpertWaypoints(-1)[0].tip;
   const sim::Vec3 m = task.ExpertWaypoints(0)[0].tip;
   const double dx = m.x - a.x, dy = m.y - a.y, n = std::hypot(dx, dy);
@@ -21,7 +27,7 @@ absl::StatusOr<sim::Vec3> Across(const sim::Task& task) {
     return absl::InvalidArgumentError(absl::StrCat(
         task.name(), ": the modes do not part at the first waypoint"));
   }
-  return sim::Vec3{dx / n, dy / n, 0};
+  return Midline{a, sim::Vec3{dx / n, dy / n, 0}};
 }
 
 // Moves the arm `steps` steps along the average's plan to its first
@@ -37,14 +43,13 @@ absl::Status FollowAverage(sim::Task& task, int steps) {
 }
 
 // How far the tip at a chunk's last targets lies toward a mode.
-double TowardAMode(const std::vector<float>& chunk, const sim::Task& task,
-                   const sim::Vec3& across) {
+double TowardAMode(const std::vector<float>& chunk, const Midline& line) {
   sim::Joints q;
   const size_t last = chunk.size() - sim::kNumJoints;
   for (int j = 0; j < sim::kNumJoints; ++j) q[j] = chunk[last + j];
   const sim::Vec3 tip = sim::ForwardKinematics(q).tip;
-  const sim::Vec3 a = task.ExpertWaypoints(-1)[0].tip;
-  return std::abs((tip.x - a.x) * across.x + (tip.y - a.y) * across.y);
+  const sim::Vec3& a = line.average;
+  return std::abs((tip.x - a.x) * line.across.x + (tip.y - a.y) * line.across.y);
 }
 
 }  // namespace
@@ -58,8 +63,8 @@ absl::StatusOr<BetweenModes> SampleBetweenModes(
     std::unique_ptr<sim::Task> task = sim::MakeTask(o.task);
     if (!task) return absl::InvalidArgumentError(absl::StrCat("no task ", o.task));
     task->Reset(o.first_seed + l);
-    auto across = Across(*task);
-    if (!across.ok()) return across.status();
+    auto line = MidlineOf(*task);
+    if (!line.ok()) return line.status();
     if (absl::Status s = FollowAverage(*task, o.steps); !s.ok()) return s;
     const engine::Observation obs =
         ToEngineObservation(sim::Observe(*task, *image_size));
@@ -73,7 +78,7 @@ absl::StatusOr<BetweenModes> SampleBetweenModes(
     if (!chunks.ok()) return chunks.status();
     for (const std::vector<float>& c : *chunks) {
       ++out.samples;
-      out.left += TowardAMode(c, *task, *across) >= o.leave;
+      out.left += TowardAMode(c, *line) >= o.leave;
     }
   }
   return out;

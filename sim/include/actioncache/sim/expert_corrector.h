@@ -48,7 +48,8 @@ class ExpertCorrector {
 
   // Advances every mode past the waypoints the arm is past now, in order
   // (see ReachTolerance). A grasp counts only once the jaws hold the
-  // named body; a mode goes back to the spot before a grasp when the
+  // named body, and then counts for the mode of the jaws' roll wherever
+  // they shut (the spot before it too); a mode goes back to the spot before a grasp when the
   // jaws have shut on nothing (or let go before the release), and to a
   // spot the arm has left while its jaws were still to close or open.
   void Track();
@@ -80,6 +81,7 @@ class ExpertCorrector {
     size_t grasp, release;
   };
   void Regress(int mode);
+  void SkipHeldGrasp(int mode);
 
   const Task& task_;
   std::vector<std::vector<Waypoint>> waypoints_;
