@@ -101,6 +101,7 @@ class DrawerTask final : public Task {
   }
 
   bool HoldsTarget() const override { return held_; }
+  bool TargetPlaced() const override { return in_drawer_ && !held_; }
   const Scene& scene() const override { return scene_; }
   const std::string& instruction() const override { return instruction_; }
   int steps() const override { return steps_; }

@@ -71,9 +71,16 @@ void ExpertCorrector::Regress(int mode) {
   const Grasp& g = grasps_[mode];
   size_t& k = next_[mode];
   const Joints& q = task_.scene().joints;
-  // Jaws shut on nothing, or the body let go of before its release: back
-  // to the spot before the grasp, where the jaws open again, replanned
-  // for wherever the body now lies.
+  // The body let go of where the task wants it, however far from the
+  // release's spot: on from the release (the task will not let the jaws
+  // take it back).
+  if (task_.TargetPlaced() && g.release < w.size() && k <= g.release) {
+    k = g.release + 1;
+    return;
+  }
+  // Jaws shut on nothing, or the body let go of elsewhere before its
+  // release: back to the spot before the grasp, where the jaws open
+  // again, replanned for wherever the body now lies.
   if (k > g.grasp && k < g.release && !task_.HoldsTarget()) {
     w = task_.ExpertWaypoints(mode);
     k = g.grasp - 1;

@@ -159,6 +159,38 @@ TEST(CorrectorTest, JawsThatHoldTheBlockOffTheSpotAreToldToLiftIt) {
   EXPECT_GT(ForwardKinematics(At(*label, kHorizon - 1)).tip.z, off.z + 0.02);
 }
 
+TEST(CorrectorTest, ACubeLetGoOfInTheTrayOffTheSpotIsLeftThere) {
+  // The jaws open 1.5 cm beside the expert's spot over the tray: the cube
+  // falls into the tray all the same, and the label goes on to shut the
+  // drawer instead of going back for the cube.
+  std::unique_ptr<Task> task = MakeTask("drawer");
+  task->Reset(5);
+  ExpertCorrector expert(*task);
+  const size_t release = 7;  // the jaws open over the tray
+  for (int step = 0; expert.next_waypoint(0) < release && step < 300; ++step) {
+    auto label = expert.Label(task->scene().joints, {}, kHorizon);
+    ASSERT_TRUE(label.ok()) << label.status();
+    ASSERT_FALSE(task->Step(At(*label, 0)).done);
+    expert.Track();
+  }
+  ASSERT_TRUE(task->HoldsTarget());
+  const Joints q = task->scene().joints;
+  const Vec3 tip = ForwardKinematics(q).tip;
+  const Vec3 off{tip.x, tip.y + 0.015, tip.z};
+  auto path = PlanThrough(q, {{off, q[kRoll], kGripperClosed, 0},
+                              {off, q[kRoll], kGripperOpen, 12}});
+  ASSERT_TRUE(path.ok()) << path.status();
+  for (const Joints& p : *path) {
+    ASSERT_FALSE(task->Step(p).done);
+    expert.Track();
+  }
+  ASSERT_TRUE(task->TargetPlaced());
+  EXPECT_EQ(expert.next_waypoint(0), release + 1);
+  auto label = expert.Label(task->scene().joints, {}, kHorizon);
+  ASSERT_TRUE(label.ok()) << label.status();
+  EXPECT_GT(ForwardKinematics(At(*label, kHorizon - 1)).tip.z, off.z);
+}
+
 TEST(CorrectorTest, ADroppedBlockIsGraspedAgainWhereItLies) {
   std::unique_ptr<Task> task = MakeTask("pick_place");
   task->Reset(2);

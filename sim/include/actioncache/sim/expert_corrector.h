@@ -49,9 +49,11 @@ class ExpertCorrector {
   // Advances every mode past the waypoints the arm is past now, in order
   // (see ReachTolerance). A grasp counts only once the jaws hold the
   // named body, and then counts for the mode of the jaws' roll wherever
-  // they shut (the spot before it too); a mode goes back to the spot before a grasp when the
-  // jaws have shut on nothing (or let go before the release), and to a
-  // spot the arm has left while its jaws were still to close or open.
+  // they shut (the spot before it too); a release counts once the body
+  // lies where the task wants it, wherever it was let go of. A mode goes
+  // back to the spot before a grasp when the jaws have shut on nothing (or
+  // let go elsewhere before the release), and to a spot the arm has left
+  // while its jaws were still to close or open.
   void Track();
 
   // The expert's next `horizon` targets from `q` (horizon x kNumJoints,

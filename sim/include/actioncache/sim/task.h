@@ -55,6 +55,11 @@ class Task {
   // grasp nothing: never).
   virtual bool HoldsTarget() const { return false; }
 
+  // Whether that body has been let go of where the task wants it (the
+  // drawer's cube in the tray); never for tasks that grasp nothing or
+  // whose placing ends the episode.
+  virtual bool TargetPlaced() const { return false; }
+
   virtual const Scene& scene() const = 0;
   virtual const std::string& instruction() const = 0;
   virtual int steps() const = 0;
