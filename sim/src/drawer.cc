@@ -19,6 +19,8 @@ constexpr double kCabinetDepth = 0.08, kCabinetWidth = 0.10,
                  kCabinetHeight = 0.05;
 constexpr double kTrayFloor = 0.015, kOpen = 0.07, kShut = 0.006;
 constexpr double kAlignTolerance = 0.3;
+// A square cube: jaws on either pair of faces hold it.
+constexpr GraspRule kSquare{0.02, 0, 4, kAlignTolerance};
 constexpr double kCruise = 0.08;
 
 // bodies: 0 cabinet, 1 tray (the pulled-out part), 2 handle, 3 cube.
@@ -102,6 +104,10 @@ class DrawerTask final : public Task {
 
   bool HoldsTarget() const override { return held_; }
   bool TargetPlaced() const override { return in_drawer_ && !held_; }
+  bool WouldHold(const ArmPose& pose) const override {
+    return !held_ && !in_drawer_ &&
+           GraspHolds(kSquare, pose, scene_.bodies[kCubeBody]);
+  }
   const Scene& scene() const override { return scene_; }
   const std::string& instruction() const override { return instruction_; }
   int steps() const override { return steps_; }
@@ -138,11 +144,7 @@ class DrawerTask final : public Task {
   }
 
   // Square jaws on a square cube: aligned modulo a quarter turn.
-  void TryGrasp(const ArmPose& pose) {
-    const GraspRule square{0.02, 0, 4, kAlignTolerance};
-    held_ = !in_drawer_ &&
-            GraspHolds(square, pose, scene_.bodies[kCubeBody]);
-  }
+  void TryGrasp(const ArmPose& pose) { held_ = WouldHold(pose); }
 
   void Carry(const ArmPose& pose) {
     CarryWith(pose, 0.01, scene_.bodies[kCubeBody]);

@@ -86,26 +86,54 @@ void ExpertCorrector::Regress(int mode) {
     k = g.grasp - 1;
   }
   // Jaws still closing (or opening) on a spot the arm has since left
-  // (pushed away): back to the spot before they finish.
+  // (pushed away) where they would not hold the body: back to the spot
+  // before they finish.
   if (k > 0 && k < w.size() && w[k].reach > 0 && w[k - 1].reach > 0 &&
-      w[k].gripper != w[k - 1].gripper &&
+      w[k].gripper != w[k - 1].gripper && !ReadyToGrasp(mode) &&
       Distance(ForwardKinematics(q).tip, w[k - 1].tip) >= w[k - 1].reach) {
     --k;
   }
 }
 
-// Jaws that hold the body at this mode's grasp roll have grasped it,
-// however far from the spot they shut (the task's grasp reach is wider
-// than the expert's spot): on from the lift, rather than back to the spot
-// to open and grasp again. The modes' grasp rolls lie a quarter or a half
-// turn apart, so the roll tells which mode grasped.
-void ExpertCorrector::SkipHeldGrasp(int mode) {
+// The modes' grasp rolls lie a quarter or a half turn apart, so the
+// jaws' roll tells which mode a grasp is in.
+bool ExpertCorrector::AtGraspRoll(int mode) const {
   const std::vector<Waypoint>& w = waypoints_[mode];
   const size_t grasp = grasps_[mode].grasp;
-  size_t& k = next_[mode];
-  if (!task_.HoldsTarget() || grasp >= w.size() || k > grasp) return;
+  if (grasp >= w.size()) return false;
   const double roll = task_.scene().joints[kRoll];
-  if (std::abs(WrapAngle(roll - w[grasp].roll)) < M_PI / 4) k = grasp + 1;
+  return std::abs(WrapAngle(roll - w[grasp].roll)) < M_PI / 4;
+}
+
+// Jaws at this mode's grasp roll that would hold the body if they shut
+// now, however far from the expert's spot (the task's grasp reach is
+// wider than the spot's).
+bool ExpertCorrector::ReadyToGrasp(int mode) const {
+  return AtGraspRoll(mode) &&
+         task_.WouldHold(ForwardKinematics(task_.scene().joints));
+}
+
+// Jaws that hold the body at this mode's grasp roll have grasped it,
+// wherever they shut: on from the lift, rather than back to the spot to
+// open and grasp again.
+void ExpertCorrector::SkipHeldGrasp(int mode) {
+  const size_t grasp = grasps_[mode].grasp;
+  size_t& k = next_[mode];
+  if (task_.HoldsTarget() && AtGraspRoll(mode) && k <= grasp) k = grasp + 1;
+}
+
+// A policy that grasps (or is ready to) at another mode's roll than the
+// mode kept is in that mode now: the labels follow it there rather than
+// turn the jaws half a turn back.
+void ExpertCorrector::FollowGraspMode() {
+  if (mode_ < 0 || AtGraspRoll(mode_)) return;
+  if (!task_.HoldsTarget() &&
+      !task_.WouldHold(ForwardKinematics(task_.scene().joints))) {
+    return;
+  }
+  for (size_t m = 0; m < waypoints_.size(); ++m) {
+    if (AtGraspRoll(static_cast<int>(m))) mode_ = static_cast<int>(m);
+  }
 }
 
 void ExpertCorrector::Track() {
@@ -114,22 +142,24 @@ void ExpertCorrector::Track() {
     Regress(static_cast<int>(m));
     SkipHeldGrasp(static_cast<int>(m));
     const std::vector<Waypoint>& w = waypoints_[m];
+    const size_t grasp = grasps_[m].grasp;
     size_t& k = next_[m];
     for (;;) {
       // The furthest waypoint the arm is past, up to the next that must be
       // met itself.
       size_t past = w.size();
       for (size_t j = k; j < w.size(); ++j) {
-        // A grasp is past only once the jaws hold the body.
-        if (Past(q, w, j) && (j != grasps_[m].grasp || task_.HoldsTarget())) {
-          past = j;
-        }
+        // A grasp is past only once the jaws hold the body; the spot
+        // before it, also once they are ready to grasp.
+        if (Past(q, w, j) && (j != grasp || task_.HoldsTarget())) past = j;
+        if (j + 1 == grasp && ReadyToGrasp(static_cast<int>(m))) past = j;
         if (w[j].reach > 0) break;
       }
       if (past == w.size()) break;
       k = past + 1;
     }
   }
+  FollowGraspMode();
 }
 
 absl::StatusOr<std::vector<float>> ExpertCorrector::Targets(

@@ -17,6 +17,8 @@ namespace {
 constexpr double kBlockLong = 0.045, kBlockNarrow = 0.018, kBlockHeight = 0.025;
 constexpr double kPadSize = 0.05;
 constexpr double kAlignTolerance = 0.35;  // rad, jaws vs narrow axis
+// Jaws across a block's narrow axis hold it.
+constexpr GraspRule kAcross{0.02, M_PI / 2, 2, kAlignTolerance};
 constexpr double kCruise = 0.07;
 
 const Rgb kBlockColors[3] = {{200, 30, 30}, {30, 170, 40}, {40, 60, 210}};
@@ -85,6 +87,9 @@ class PickPlaceTask final : public Task {
   }
 
   bool HoldsTarget() const override { return held_ == 2 + target_block_; }
+  bool WouldHold(const ArmPose& pose) const override {
+    return held_ < 0 && GraspHolds(kAcross, pose, scene_.bodies[2 + target_block_]);
+  }
   const Scene& scene() const override { return scene_; }
   const std::string& instruction() const override { return instruction_; }
   int steps() const override { return steps_; }
@@ -126,9 +131,8 @@ class PickPlaceTask final : public Task {
   // The jaws close around a block whose centre is under the tip and whose
   // narrow axis (block yaw + 90 degrees, either way) they are aligned with.
   void TryGrasp(const ArmPose& pose) {
-    const GraspRule across{0.02, M_PI / 2, 2, kAlignTolerance};
     for (int i = 0; i < 3; ++i) {
-      if (GraspHolds(across, pose, scene_.bodies[2 + i])) held_ = 2 + i;
+      if (GraspHolds(kAcross, pose, scene_.bodies[2 + i])) held_ = 2 + i;
     }
   }
 

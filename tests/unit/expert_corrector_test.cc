@@ -128,6 +128,74 @@ TEST(CorrectorTest, AnArmThatTurnedAndDescendsEarlyIsToldToGoOnDown) {
   EXPECT_NEAR(At(*label, 0)[kGripper], kGripperOpen, 1e-6);  // then grasps
 }
 
+// Brings the arm of pick_place (after Reset(4)) down 1.5 cm along the
+// block from the spot of `mode`'s grasp, the jaws open at that mode's roll.
+void ComeDownBesideTheSpot(Task& task, ExpertCorrector& expert, int mode) {
+  const std::vector<Waypoint> w = task.ExpertWaypoints(mode);
+  const double yaw = w[1].roll + std::atan2(w[2].tip.y, w[2].tip.x) - M_PI / 2;
+  const Vec3 off{w[2].tip.x + 0.015 * std::cos(yaw),
+                 w[2].tip.y + 0.015 * std::sin(yaw), w[2].tip.z};
+  auto path = PlanThrough(
+      task.scene().joints,
+      {{{off.x, off.y, w[1].tip.z}, w[1].roll, kGripperOpen, 0},
+       {off, w[1].roll, kGripperOpen, 0}});
+  ASSERT_TRUE(path.ok()) << path.status();
+  for (const Joints& q : *path) {
+    ASSERT_FALSE(task.Step(q).done);
+    expert.Track();
+  }
+}
+
+TEST(CorrectorTest, JawsThatWouldHoldTheBlockOffTheSpotAreToldToShut) {
+  // Within the grasp's reach of the block but beyond the expert's spot:
+  // the label shuts the jaws rather than moving them to the spot first.
+  std::unique_ptr<Task> task = MakeTask("pick_place");
+  task->Reset(4);
+  ExpertCorrector expert(*task);
+  ComeDownBesideTheSpot(*task, expert, 0);
+  ASSERT_TRUE(task->WouldHold(ForwardKinematics(task->scene().joints)));
+  EXPECT_EQ(expert.next_waypoint(0), 3u);  // the grasp itself
+  auto label = expert.Label(task->scene().joints, {}, kHorizon);
+  ASSERT_TRUE(label.ok()) << label.status();
+  EXPECT_LT(At(*label, kHorizon - 1)[kGripper], 0.3);
+}
+
+TEST(CorrectorTest, JawsReadyToGraspInTheOtherModeTakeTheLabelsThere) {
+  // The corrector keeps mode 0 from the turn above the block on; the
+  // policy turns the other way and comes down ready to grasp in mode 1.
+  std::unique_ptr<Task> task = MakeTask("pick_place");
+  task->Reset(4);
+  ExpertCorrector expert(*task);
+  const double roll0 = task->ExpertWaypoints(0)[2].roll;
+  const double roll1 = task->ExpertWaypoints(1)[2].roll;
+  ASSERT_GT(std::abs(std::remainder(roll0 - roll1, 2 * M_PI)), 1.0);
+  auto plan = Expert(*task, 0).Plan();
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  size_t turn = 0;  // the first step of mode 0's turn
+  while (turn < plan->size() &&
+         std::abs((*plan)[turn][kRoll] - (*plan)[0][kRoll]) < 0.05) {
+    ++turn;
+  }
+  ASSERT_GT(turn, 2u);
+  ASSERT_LT(turn + kHorizon, plan->size());
+  for (size_t i = 0; i + 2 < turn; ++i) {
+    task->Step((*plan)[i]);
+    expert.Track();
+  }
+  std::vector<float> turning;
+  for (int k = 0; k < kHorizon; ++k) {
+    const Joints& q = (*plan)[turn - 2 + k];
+    turning.insert(turning.end(), q.begin(), q.end());
+  }
+  auto kept = expert.Label(task->scene().joints, turning, kHorizon);
+  ASSERT_TRUE(kept.ok()) << kept.status();
+  ASSERT_NEAR(At(*kept, kHorizon - 1)[kRoll], (*plan)[turn - 2 + kHorizon - 1][kRoll], 1e-6);
+  ComeDownBesideTheSpot(*task, expert, 1);
+  auto label = expert.Label(task->scene().joints, turning, kHorizon);
+  ASSERT_TRUE(label.ok()) << label.status();
+  EXPECT_NEAR(At(*label, kHorizon - 1)[kRoll], roll1, 0.05);
+}
+
 TEST(CorrectorTest, JawsThatHoldTheBlockOffTheSpotAreToldToLiftIt) {
   // A policy shuts the jaws 1.5 cm along the block from the expert's spot,
   // beyond the spot's reach but within the grasp's: the block is held, and

@@ -47,13 +47,16 @@ class ExpertCorrector {
                            ReachTolerance tolerance = {});
 
   // Advances every mode past the waypoints the arm is past now, in order
-  // (see ReachTolerance). A grasp counts only once the jaws hold the
-  // named body, and then counts for the mode of the jaws' roll wherever
-  // they shut (the spot before it too); a release counts once the body
-  // lies where the task wants it, wherever it was let go of. A mode goes
-  // back to the spot before a grasp when the jaws have shut on nothing (or
-  // let go elsewhere before the release), and to a spot the arm has left
-  // while its jaws were still to close or open.
+  // (see ReachTolerance). The spot before a grasp is also past once jaws
+  // shutting there would hold the named body (Task::WouldHold) at the
+  // mode's grasp roll; a grasp counts only once the jaws hold it, and then
+  // wherever they shut; a release counts once the body lies where the
+  // task wants it, wherever it was let go of. A mode goes back to the spot
+  // before a grasp when the jaws have shut on nothing (or let go
+  // elsewhere before the release), and to a spot the arm has left while
+  // its jaws were still to close or open where they would not hold. Jaws
+  // that grasp at another mode's roll than the mode kept switch the
+  // labels to that mode.
   void Track();
 
   // The expert's next `horizon` targets from `q` (horizon x kNumJoints,
@@ -83,7 +86,10 @@ class ExpertCorrector {
     size_t grasp, release;
   };
   void Regress(int mode);
+  bool AtGraspRoll(int mode) const;
+  bool ReadyToGrasp(int mode) const;
   void SkipHeldGrasp(int mode);
+  void FollowGraspMode();
 
   const Task& task_;
   std::vector<std::vector<Waypoint>> waypoints_;
