@@ -122,17 +122,16 @@ void ExpertCorrector::SkipHeldGrasp(int mode) {
   if (task_.HoldsTarget() && AtGraspRoll(mode) && k <= grasp) k = grasp + 1;
 }
 
-// A policy that grasps (or is ready to) at another mode's roll than the
-// mode kept is in that mode now: the labels follow it there rather than
-// turn the jaws half a turn back.
+// A policy that has turned its jaws to another mode's grasp roll than the
+// mode kept (that mode is past its turn: at the spot before its grasp or
+// beyond), or grasps there, is in that mode now: the labels follow it
+// there rather than turn the jaws half a turn back.
 void ExpertCorrector::FollowGraspMode() {
   if (mode_ < 0 || AtGraspRoll(mode_)) return;
-  if (!task_.HoldsTarget() &&
-      !task_.WouldHold(ForwardKinematics(task_.scene().joints))) {
-    return;
-  }
   for (size_t m = 0; m < waypoints_.size(); ++m) {
-    if (AtGraspRoll(static_cast<int>(m))) mode_ = static_cast<int>(m);
+    const int mode = static_cast<int>(m);
+    const size_t grasp = grasps_[m].grasp;
+    if (AtGraspRoll(mode) && next_[m] + 1 >= grasp) mode_ = mode;
   }
 }
 

@@ -55,8 +55,8 @@ class ExpertCorrector {
   // before a grasp when the jaws have shut on nothing (or let go
   // elsewhere before the release), and to a spot the arm has left while
   // its jaws were still to close or open where they would not hold. Jaws
-  // that grasp at another mode's roll than the mode kept switch the
-  // labels to that mode.
+  // turned to another mode's grasp roll than the mode kept, once that
+  // mode is past its turn, switch the labels to that mode.
   void Track();
 
   // The expert's next `horizon` targets from `q` (horizon x kNumJoints,
