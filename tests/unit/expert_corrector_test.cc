@@ -162,7 +162,8 @@ TEST(CorrectorTest, JawsThatWouldHoldTheBlockOffTheSpotAreToldToShut) {
 
 TEST(CorrectorTest, JawsReadyToGraspInTheOtherModeTakeTheLabelsThere) {
   // The corrector keeps mode 0 from the turn above the block on; the
-  // policy turns the other way and comes down ready to grasp in mode 1.
+  // policy turns the other way above the block, then comes down ready to
+  // grasp in mode 1.
   std::unique_ptr<Task> task = MakeTask("pick_place");
   task->Reset(4);
   ExpertCorrector expert(*task);
@@ -190,6 +191,18 @@ TEST(CorrectorTest, JawsReadyToGraspInTheOtherModeTakeTheLabelsThere) {
   auto kept = expert.Label(task->scene().joints, turning, kHorizon);
   ASSERT_TRUE(kept.ok()) << kept.status();
   ASSERT_NEAR(At(*kept, kHorizon - 1)[kRoll], (*plan)[turn - 2 + kHorizon - 1][kRoll], 1e-6);
+  // Turned the other way above the block, not yet ready to grasp.
+  const Waypoint turn1 = task->ExpertWaypoints(1)[1];
+  auto turned = PlanThrough(task->scene().joints, {turn1});
+  ASSERT_TRUE(turned.ok()) << turned.status();
+  for (const Joints& q : *turned) {
+    ASSERT_FALSE(task->Step(q).done);
+    expert.Track();
+  }
+  ASSERT_FALSE(task->WouldHold(ForwardKinematics(task->scene().joints)));
+  auto above = expert.Label(task->scene().joints, turning, kHorizon);
+  ASSERT_TRUE(above.ok()) << above.status();
+  EXPECT_NEAR(At(*above, kHorizon - 1)[kRoll], roll1, 0.05);
   ComeDownBesideTheSpot(*task, expert, 1);
   auto label = expert.Label(task->scene().joints, turning, kHorizon);
   ASSERT_TRUE(label.ok()) << label.status();
