@@ -19,7 +19,8 @@ constexpr double kCabinetDepth = 0.08, kCabinetWidth = 0.10,
                  kCabinetHeight = 0.05;
 constexpr double kTrayFloor = 0.015, kOpen = 0.07, kShut = 0.006;
 constexpr double kAlignTolerance = 0.3;
-// A square cube: jaws on either pair of faces hold it.
+// Square jaws on a square cube: aligned modulo a quarter turn, on either
+// pair of faces.
 constexpr GraspRule kSquare{0.02, 0, 4, kAlignTolerance};
 constexpr double kCruise = 0.08;
 
@@ -143,7 +144,6 @@ class DrawerTask final : public Task {
     return {};
   }
 
-  // Square jaws on a square cube: aligned modulo a quarter turn.
   void TryGrasp(const ArmPose& pose) { held_ = WouldHold(pose); }
 
   void Carry(const ArmPose& pose) {

@@ -88,7 +88,8 @@ class PickPlaceTask final : public Task {
 
   bool HoldsTarget() const override { return held_ == 2 + target_block_; }
   bool WouldHold(const ArmPose& pose) const override {
-    return held_ < 0 && GraspHolds(kAcross, pose, scene_.bodies[2 + target_block_]);
+    return held_ < 0 &&
+           GraspHolds(kAcross, pose, scene_.bodies[2 + target_block_]);
   }
   const Scene& scene() const override { return scene_; }
   const std::string& instruction() const override { return instruction_; }
