@@ -26,6 +26,8 @@ if(ACTIONCACHE_WITH_TORCH)
     ac_engine_torch)
   ac_add_test(corrections_test SOURCES corrections_test.cc LIBS ac_trainer
     ac_corrections ac_engine_torch)
+  target_compile_definitions(corrections_test PRIVATE
+    AC_DEMO_POLICY="${PROJECT_SOURCE_DIR}/models/demo_policy.pt")
 endif()
 ac_add_test(trace_replay_test SOURCES trace_replay_test.cc LIBS ac_eval)
 ac_add_test(trace_test SOURCES trace_test.cc LIBS ac_eval)

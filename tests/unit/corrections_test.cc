@@ -1,8 +1,9 @@
 // Corrections (DAgger) with a real, tiny trained policy: every visited
 // state the expert can plan from is labelled with a whole chunk, the
 // collection is deterministic, and fine-tuning starts from the saved
-// weights rather than from scratch; chunks drawn between the expert's
-// modes are counted.
+// weights rather than from scratch; states whose jaws are shut on nothing
+// can be left out (with the committed demo policy, which grasps); chunks
+// drawn between the expert's modes are counted.
 #include "actioncache/train/corrections.h"
 
 #include <gtest/gtest.h>
@@ -102,6 +103,42 @@ TEST_F(CorrectionsTest, FineTuningStartsFromTheSavedWeights) {
   wider.head_hidden = 96;
   EXPECT_FALSE(TrainFlowPolicy(wider, demos, o,
                                ::testing::TempDir() + "/bad.pt", log).ok());
+}
+
+// On a layout where the demo policy's jaws shut beside the block, the
+// states left out are the ones with the jaws shut, and the rest are
+// labelled as before.
+TEST(CorrectionsSkipMissedGraspsTest, LeavesOutJawsShutOnNothing) {
+  auto policy = engine::LoadTorchScriptModel({AC_DEMO_POLICY, "cpu", 1});
+  ASSERT_TRUE(policy.ok()) << policy.status();
+  CorrectionOptions o;
+  o.tasks = {"pick_place"};
+  o.layouts = 1;
+  o.batch = 1;
+  o.every = 1;
+  for (o.first_seed = 0; o.first_seed < 12; ++o.first_seed) {
+    o.skip_missed_grasps = false;
+    auto all = CollectCorrections(**policy, o);
+    ASSERT_TRUE(all.ok()) << all.status();
+    const FirstGrasps& g = all->first_grasps_by_task["pick_place"];
+    if (g.near + g.off == 0) continue;
+    o.skip_missed_grasps = true;
+    auto kept = CollectCorrections(**policy, o);
+    ASSERT_TRUE(kept.ok()) << kept.status();
+    ASSERT_LT(kept->samples.size(), all->samples.size());
+    size_t k = 0;
+    for (const sim::DemoSample& s : all->samples) {
+      if (k < kept->samples.size() &&
+          kept->samples[k].observation.state == s.observation.state) {
+        ++k;
+        continue;
+      }
+      ASSERT_TRUE(sim::JawsClosed(s.observation.state[sim::kNumJoints - 1]));
+    }
+    EXPECT_EQ(k, kept->samples.size());
+    return;
+  }
+  FAIL() << "the demo policy missed no block on the first 12 layouts";
 }
 
 TEST(CorrectionsObservationTest, MatchesTheModelContract) {

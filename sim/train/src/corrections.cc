@@ -115,6 +115,13 @@ std::vector<float> Remaining(const std::vector<float>& chunk, int done) {
   return rest;
 }
 
+// Whether the state the robot is in goes unlabelled.
+bool Skipped(const Robot& r, const CorrectionOptions& o) {
+  return o.skip_missed_grasps && r.grasps &&
+         sim::JawsClosed(r.task->scene().joints) && !r.task->HoldsTarget() &&
+         !r.task->TargetPlaced();
+}
+
 // Executes the first execute_steps actions of `chunk`, the expert
 // labelling one visited state in `every` (`first` is the state the chunk
 // was made for).
@@ -123,7 +130,7 @@ void Execute(Robot& r, const std::vector<float>& chunk,
                      const CorrectionOptions& o, CorrectionSet& out) {
   for (int k = 0; k < o.execute_steps && k < horizon && !r.result.done; ++k) {
     const sim::Joints q = r.task->scene().joints;
-    if (r.task->steps() % o.every == 0) {
+    if (r.task->steps() % o.every == 0 && !Skipped(r, o)) {
       // A state the expert cannot plan from (out of reach) is not labelled.
       auto label = r.expert->Label(q, Remaining(chunk, k), horizon);
       if (label.ok()) {

@@ -57,7 +57,7 @@ class Task {
 
   // Whether jaws shutting at `pose` now would hold that body (never while
   // it is held, or for tasks that grasp nothing).
-  virtual bool WouldHold(const ArmPose& pose) const { return false; }
+  virtual bool WouldHold(const ArmPose& /*pose*/) const { return false; }
 
   // Whether that body has been let go of where the task wants it (the
   // drawer's cube in the tray); never for tasks that grasp nothing or

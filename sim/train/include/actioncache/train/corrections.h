@@ -30,6 +30,10 @@ struct CorrectionOptions {
   int every = 2;            // label one visited step in `every`
   int batch = 16;           // robots run together
   uint64_t noise_seed = 0;
+  // Of a grasping task, leave out the states whose jaws are shut on
+  // anything but the named object (a missed grasp, a distractor): their
+  // labels let go, and they look much like a carry.
+  bool skip_missed_grasps = false;
 };
 
 // How the policy's jaws first shut in an episode: holding the body the
