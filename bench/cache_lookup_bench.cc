@@ -3,9 +3,12 @@
 // networked service, served from this process), p50 and p99.
 //
 //   build/bench/cache_lookup_bench [--queries=3000] [--capacities=3000,10000,30000]
+//       [--batch=8]
 //
 // Half the queries are near an entry (hits, value copied back), half are
-// fresh random keys (misses); both scan every entry.
+// fresh random keys (misses); both scan every entry. With --batch=n each
+// timed call is one LookupBatch of n such keys, as a policy server sends
+// for a batch of n robots.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -28,6 +31,7 @@ ABSL_FLAG(std::string, capacities, "3000,10000,30000", "capacities C to run");
 ABSL_FLAG(bool, grpc, true, "also measure over gRPC loopback");
 ABSL_FLAG(int32_t, gap_us, 0,
           "idle time between lookups, as between a robot's control steps");
+ABSL_FLAG(int32_t, batch, 1, "keys per timed call (> 1: one LookupBatch)");
 
 namespace {
 
@@ -79,27 +83,53 @@ std::vector<std::vector<float>> Fill(cache::Cache& cache, const std::string& ns,
   return keys;
 }
 
+// `batch` query keys, alternately near a stored key and fresh, one after
+// another in one vector.
+std::vector<float> Queries(const std::vector<std::vector<float>>& keys, int d,
+                           int batch, SplitMix64& rng) {
+  std::vector<float> out;
+  for (int b = 0; b < batch; ++b) {
+    std::vector<float> q = RandomKey(rng, d);
+    if (rng.Uniform(2) == 0) {
+      const auto& k = keys[rng.Uniform(keys.size())];
+      for (int j = 0; j < d; ++j) q[j] = k[j] + 0.01f * q[j];
+    }
+    out.insert(out.end(), q.begin(), q.end());
+  }
+  return out;
+}
+
+// Hits among the keys of one timed call.
+int Call(cache::Cache& cache, const std::string& ns,
+         const std::vector<float>& q, int batch) {
+  if (batch == 1) {
+    auto r = cache.Lookup(ns, kFp, q, {});
+    return r.ok() && r->hit;
+  }
+  auto r = cache.LookupBatch(ns, kFp, q, {});
+  if (!r.ok()) return 0;
+  return static_cast<int>(std::count_if(
+      r->begin(), r->end(), [](const cache::LookupResult& x) { return x.hit; }));
+}
+
 Percentiles TimeLookups(cache::Cache& cache, const std::string& ns,
                         const std::vector<std::vector<float>>& keys, int d,
                         int n, SplitMix64& rng, double* hit_rate) {
   std::vector<double> us;
   int hits = 0;
   const int gap_us = absl::GetFlag(FLAGS_gap_us);
+  const int batch = std::max(1, absl::GetFlag(FLAGS_batch));
   for (int i = 0; i < n + n / 10; ++i) {
-    std::vector<float> q = RandomKey(rng, d);
-    if (i % 2 == 0) {
-      const auto& k = keys[rng.Uniform(keys.size())];
-      for (int j = 0; j < d; ++j) q[j] = k[j] + 0.01f * q[j];
-    }
+    const std::vector<float> q = Queries(keys, d, batch, rng);
     if (gap_us > 0) absl::SleepFor(absl::Microseconds(gap_us));
     const absl::Time start = absl::Now();
-    auto r = cache.Lookup(ns, kFp, q, {});
+    const int h = Call(cache, ns, q, batch);
     const double t = absl::ToDoubleMicroseconds(absl::Now() - start);
     if (i < n / 10) continue;  // warm-up
     us.push_back(t);
-    hits += r.ok() && r->hit;
+    hits += h;
   }
-  *hit_rate = static_cast<double>(hits) / n;
+  *hit_rate = static_cast<double>(hits) / (static_cast<double>(n) * batch);
   return Summarise(us);
 }
 
