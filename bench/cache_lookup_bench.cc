@@ -83,14 +83,14 @@ std::vector<std::vector<float>> Fill(cache::Cache& cache, const std::string& ns,
   return keys;
 }
 
-// `batch` query keys, alternately near a stored key and fresh, one after
-// another in one vector.
+// The `batch` query keys of call `call`, one after another in one vector;
+// the even-numbered keys overall are near a stored key, the odd ones fresh.
 std::vector<float> Queries(const std::vector<std::vector<float>>& keys, int d,
-                           int batch, SplitMix64& rng) {
+                           int call, int batch, SplitMix64& rng) {
   std::vector<float> out;
   for (int b = 0; b < batch; ++b) {
     std::vector<float> q = RandomKey(rng, d);
-    if (rng.Uniform(2) == 0) {
+    if ((call * batch + b) % 2 == 0) {
       const auto& k = keys[rng.Uniform(keys.size())];
       for (int j = 0; j < d; ++j) q[j] = k[j] + 0.01f * q[j];
     }
@@ -120,7 +120,7 @@ Percentiles TimeLookups(cache::Cache& cache, const std::string& ns,
   const int gap_us = absl::GetFlag(FLAGS_gap_us);
   const int batch = std::max(1, absl::GetFlag(FLAGS_batch));
   for (int i = 0; i < n + n / 10; ++i) {
-    const std::vector<float> q = Queries(keys, d, batch, rng);
+    const std::vector<float> q = Queries(keys, d, i, batch, rng);
     if (gap_us > 0) absl::SleepFor(absl::Microseconds(gap_us));
     const absl::Time start = absl::Now();
     const int h = Call(cache, ns, q, batch);
