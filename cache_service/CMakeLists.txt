@@ -8,6 +8,7 @@ add_library(ac_cache
   src/flat_index.cc
   src/scan_kernels.cc
   src/half_scan.cc
+  src/half_scan_batch.cc
   src/sqlite_db.cc
   src/sqlite_schema.cc
   src/sqlite_codec.cc
@@ -35,6 +36,6 @@ if(ACTIONCACHE_BUILD_SERVICES)
     absl::flags absl::flags_parse absl::flags_usage absl::flags_usage_internal spdlog::spdlog)
 endif()
 
-# Vectorised reductions in the scan kernels (no OpenMP runtime needed).
-set_source_files_properties(src/scan_kernels.cc PROPERTIES
+# The scan kernels at -O3 with vectorised reductions (no OpenMP runtime).
+set_source_files_properties(src/scan_kernels.cc src/half_scan_batch.cc PROPERTIES
   COMPILE_OPTIONS "-O3;-fopenmp-simd")

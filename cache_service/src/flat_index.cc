@@ -81,11 +81,17 @@ std::optional<FlatIndex::Match> FlatIndex::TopOneExact(
 
 std::optional<FlatIndex::Match> FlatIndex::TopOneHalf(
     const float* query) const {
-  const size_t n = ids_.size();
   std::vector<float> padded(half_stride_, 0.0f);
   std::copy(query, query + dim_, padded.begin());
-  std::vector<float> approx(n);
-  ScoreHalf(keys_half_.data(), n, half_stride_, padded.data(), approx.data());
+  std::vector<float> approx(ids_.size());
+  ScoreHalf(keys_half_.data(), ids_.size(), half_stride_, padded.data(),
+            approx.data());
+  return RescoreCandidates(approx.data(), query);
+}
+
+FlatIndex::Match FlatIndex::RescoreCandidates(const float* approx,
+                                              const float* query) const {
+  const size_t n = ids_.size();
   // gamma bounds the fp32 rounding of each approximate dot product.
   const float gamma = static_cast<float>(dim_) * 0x1.0p-23f;
   float lower = -3.0f;
@@ -106,13 +112,38 @@ std::optional<FlatIndex::Match> FlatIndex::TopOneHalf(
 std::vector<std::optional<FlatIndex::Match>> FlatIndex::TopOneBatch(
     const float* queries, size_t n) const {
   std::vector<std::optional<Match>> out(n);
-  if (ids_.empty()) return out;
+  if (ids_.empty() || n == 0) return out;
+  if (use_half_) {
+    TopOneBatchHalf(queries, n, out);
+  } else {
+    TopOneBatchExact(queries, n, out);
+  }
+  return out;
+}
+
+void FlatIndex::TopOneBatchExact(const float* queries, size_t n,
+                                 std::vector<std::optional<Match>>& out) const {
   std::vector<ScanBest> best(n);
   ScanTopOneBatch(keys_.data(), ids_.size(), dim_, queries, n, best.data());
   for (size_t i = 0; i < n; ++i) {
     out[i] = Match{ids_[best[i].row], best[i].score, best[i].row};
   }
-  return out;
+}
+
+void FlatIndex::TopOneBatchHalf(const float* queries, size_t n,
+                                std::vector<std::optional<Match>>& out) const {
+  const size_t rows = ids_.size();
+  std::vector<float> padded(n * half_stride_, 0.0f);
+  for (size_t i = 0; i < n; ++i) {
+    std::copy(queries + i * dim_, queries + (i + 1) * dim_,
+              padded.begin() + i * half_stride_);
+  }
+  std::vector<float> approx(n * rows);
+  ScoreHalfBatch(keys_half_.data(), rows, half_stride_, padded.data(), n,
+                 approx.data());
+  for (size_t i = 0; i < n; ++i) {
+    out[i] = RescoreCandidates(&approx[i * rows], queries + i * dim_);
+  }
 }
 
 const float* FlatIndex::KeyOf(EntryId id) const {

@@ -33,6 +33,14 @@ float ToHalf(const float* in, size_t n, uint16_t* out);
 void ScoreHalf(const uint16_t* keys, size_t rows, int stride, const float* q,
                float* scores);
 
+// ScoreHalf for n queries (n x stride, each padded with zeros) into
+// scores[i * rows + r]. Each block of key rows is converted once and
+// scored against every query while it is in registers, so a batch costs
+// about one pass over the keys plus the multiply-adds; each score is
+// bit-identical to ScoreHalf's. REQUIRES: HalfScanSupported().
+void ScoreHalfBatch(const uint16_t* keys, size_t rows, int stride,
+                    const float* queries, size_t n, float* scores);
+
 }  // namespace actioncache::cache
 
 #endif  // ACTIONCACHE_CACHE_SRC_HALF_SCAN_H_

@@ -581,24 +581,37 @@ TEST(NormalizeL2Test, SubnormalVectorBecomesUnit) {
   EXPECT_NEAR(Norm(v.data(), v.size()), 1.0, 1e-5);
 }
 
+// `count` unit keys (ids 1..count) scattered by `spread` around a random
+// direction `base`; returns the keys.
+std::vector<std::vector<float>> AddNearDuplicates(FlatIndex& index, int count,
+                                                  float spread,
+                                                  std::mt19937& gen,
+                                                  std::vector<float>& base) {
+  std::normal_distribution<float> normal;
+  base.assign(index.dim(), 0.0f);
+  for (float& x : base) x = normal(gen);
+  std::vector<std::vector<float>> keys;
+  for (int i = 0; i < count; ++i) {
+    std::vector<float> k = base;
+    for (float& x : k) x += spread * normal(gen);
+    EXPECT_TRUE(NormalizeL2(k.data(), k.size()));
+    const float v = static_cast<float>(i);
+    index.Add(i + 1, k.data(), &v);
+    keys.push_back(k);
+  }
+  return keys;
+}
+
 // Near-duplicate keys that differ by less than fp16 resolution: the fp16
 // pre-scan cannot tell them apart, so the exact fp32 rescoring must.
 TEST(FlatIndexTest, NearDuplicatesStillGiveTheExactTopOne) {
   constexpr int kD = 500;
   std::mt19937 gen(99);
   std::normal_distribution<float> normal;
-  std::vector<float> base(kD);
-  for (float& x : base) x = normal(gen);
   FlatIndex index(kD, 1);
-  std::vector<std::vector<float>> keys;
-  for (int i = 0; i < 300; ++i) {
-    std::vector<float> k = base;
-    for (float& x : k) x += 3e-3f * normal(gen);
-    ASSERT_TRUE(NormalizeL2(k.data(), kD));
-    const float v = static_cast<float>(i);
-    index.Add(i + 1, k.data(), &v);
-    keys.push_back(k);
-  }
+  std::vector<float> base;
+  const std::vector<std::vector<float>> keys =
+      AddNearDuplicates(index, 300, 3e-3f, gen, base);
   for (int trial = 0; trial < 50; ++trial) {
     std::vector<float> q = keys[trial * 5];
     for (float& x : q) x += 1e-3f * normal(gen);
@@ -623,6 +636,36 @@ TEST(FlatIndexTest, NearDuplicatesStillGiveTheExactTopOne) {
     EXPECT_GE(got_score, want_score - 1e-6) << "trial " << trial;
     EXPECT_NEAR(got->similarity, want_score, 1e-5);
     if (want_score - got_score > 1e-6) EXPECT_EQ(got->id, want + 1);
+  }
+}
+
+// The batched pre-scan keeps the single-query kernel's summation order,
+// so among near-duplicates a batch picks exactly what single lookups do.
+TEST(FlatIndexTest, BatchAmongNearDuplicatesEqualsSingleLookups) {
+  constexpr int kD = 500;
+  std::mt19937 gen(7);
+  std::normal_distribution<float> normal;
+  FlatIndex index(kD, 1);
+  std::vector<float> base;
+  AddNearDuplicates(index, 301, 3e-3f, gen, base);
+  for (size_t n : {1, 4, 7, 8}) {
+    SCOPED_TRACE(n);
+    std::vector<float> queries;
+    for (size_t i = 0; i < n; ++i) {
+      std::vector<float> q = base;
+      for (float& x : q) x += 3e-3f * normal(gen);
+      ASSERT_TRUE(NormalizeL2(q.data(), kD));
+      queries.insert(queries.end(), q.begin(), q.end());
+    }
+    auto batch = index.TopOneBatch(queries.data(), n);
+    ASSERT_EQ(batch.size(), n);
+    for (size_t i = 0; i < n; ++i) {
+      auto single = index.TopOne(queries.data() + i * kD);
+      ASSERT_TRUE(single.has_value());
+      ASSERT_TRUE(batch[i].has_value());
+      EXPECT_EQ(batch[i]->slot, single->slot) << "query " << i;
+      EXPECT_EQ(batch[i]->similarity, single->similarity) << "query " << i;
+    }
   }
 }
 

@@ -46,8 +46,8 @@ class FlatIndex {
 
   // Nearest entry to a unit-norm query, or nullopt when empty.
   std::optional<Match> TopOne(const float* query) const;
-  // TopOne for n queries laid out contiguously (n x dim); reads the key
-  // matrix once per block of queries instead of once per query.
+  // TopOne for n queries laid out contiguously (n x dim), with the same
+  // answers; reads the key matrix once for all of them, not once per query.
   std::vector<std::optional<Match>> TopOneBatch(const float* queries,
                                                 size_t n) const;
 
@@ -63,6 +63,13 @@ class FlatIndex {
  private:
   std::optional<Match> TopOneExact(const float* query) const;
   std::optional<Match> TopOneHalf(const float* query) const;
+  // The exact best among the keys that the fp16 scores approx[0..size())
+  // for `query` leave a chance of being the top-1 (src/half_scan.h).
+  Match RescoreCandidates(const float* approx, const float* query) const;
+  void TopOneBatchExact(const float* queries, size_t n,
+                        std::vector<std::optional<Match>>& out) const;
+  void TopOneBatchHalf(const float* queries, size_t n,
+                       std::vector<std::optional<Match>>& out) const;
 
   const int dim_;
   const int64_t value_size_;
