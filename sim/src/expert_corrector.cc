@@ -30,8 +30,12 @@ double ToSegment(const Vec3& p, const Vec3& a, const Vec3& b, double& along) {
 }  // namespace
 
 ExpertCorrector::ExpertCorrector(const Task& task, int modes,
-                                 ReachTolerance tolerance)
-    : task_(task), next_(modes, 0), tolerance_(tolerance) {
+                                 ReachTolerance tolerance, ModeChoice choice)
+    : task_(task),
+      next_(modes, 0),
+      tolerance_(tolerance),
+      choice_(choice),
+      draws_(choice.seed) {
   for (int m = 0; m < modes; ++m) {
     waypoints_.push_back(task.ExpertWaypoints(m));
     const std::vector<Waypoint>& w = waypoints_.back();
@@ -197,24 +201,32 @@ absl::StatusOr<std::vector<float>> ExpertCorrector::Label(
   }
   // Modes part once their targets differ by more than a small step.
   constexpr double kPart = 0.05;  // rad, any joint
-  int nearest = 0;
-  double best = std::numeric_limits<double>::infinity();
   bool parted = false;
+  std::vector<double> d(chunks.size(), 0.0);  // squared, to policy_chunk
   for (size_t m = 0; m < chunks.size(); ++m) {
-    double d = 0;
     for (size_t i = 0; i < size; ++i) {
       parted |= std::abs(chunks[m][i] - chunks[0][i]) > kPart;
       if (!policy_chunk.empty()) {
-        d += (chunks[m][i] - policy_chunk[i]) * (chunks[m][i] - policy_chunk[i]);
+        d[m] += (chunks[m][i] - policy_chunk[i]) * (chunks[m][i] - policy_chunk[i]);
       }
     }
-    if (d < best) {
-      best = d;
-      nearest = static_cast<int>(m);
-    }
   }
-  if (parted) mode_ = nearest;
+  const int nearest =
+      static_cast<int>(std::min_element(d.begin(), d.end()) - d.begin());
+  if (!parted) return chunks[nearest];
+  if (choice_.draw_undecided && !Decided(d, nearest)) {
+    return chunks[draws_.Uniform(chunks.size())];
+  }
+  mode_ = nearest;
   return chunks[nearest];
+}
+
+bool ExpertCorrector::Decided(const std::vector<double>& d, int nearest) const {
+  double next = std::numeric_limits<double>::infinity();
+  for (size_t m = 0; m < d.size(); ++m) {
+    if (static_cast<int>(m) != nearest) next = std::min(next, d[m]);
+  }
+  return d[nearest] <= choice_.decided * choice_.decided * next;
 }
 
 }  // namespace actioncache::sim

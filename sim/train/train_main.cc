@@ -61,6 +61,9 @@ ABSL_FLAG(int32_t, correction_every, 2, "label one visited step in this many");
 ABSL_FLAG(bool, correct_skip_missed_grasps, false,
           "leave out the states whose jaws are shut on anything but the "
           "named object");
+ABSL_FLAG(bool, correct_draw_undecided_modes, false,
+          "where the policy's chunk has not taken a mode, label with one "
+          "drawn at random instead of the nearest");
 ABSL_FLAG(bool, corrections_only, false,
           "stop after the corrections, training nothing: with --layouts=0 "
           "and --first_seed on held-out layouts, an in-process success "
@@ -98,6 +101,7 @@ absl::Status AddCorrections(const actioncache::sim::DemoOptions& d,
     o.layouts = absl::GetFlag(FLAGS_correction_layouts);
     o.every = absl::GetFlag(FLAGS_correction_every);
     o.skip_missed_grasps = absl::GetFlag(FLAGS_correct_skip_missed_grasps);
+    o.draw_undecided_modes = absl::GetFlag(FLAGS_correct_draw_undecided_modes);
     o.noise_seed = absl::GetFlag(FLAGS_correction_noise_seed) + round++;
     auto n = train::CollectCorrections(**policy, o);
     if (!n.ok()) return n.status();

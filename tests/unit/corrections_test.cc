@@ -1,7 +1,8 @@
 // Corrections (DAgger) with a real, tiny trained policy: every visited
 // state the expert can plan from is labelled with a whole chunk, the
 // collection is deterministic, and fine-tuning starts from the saved
-// weights rather than from scratch; states whose jaws are shut on nothing
+// weights rather than from scratch (a widened head computing what the
+// saved one did); states whose jaws are shut on nothing
 // can be left out (with the committed demo policy, which grasps); chunks
 // drawn between the expert's modes are counted.
 #include "actioncache/train/corrections.h"
@@ -99,10 +100,61 @@ TEST_F(CorrectionsTest, FineTuningStartsFromTheSavedWeights) {
   ASSERT_TRUE(tuned.ok()) << tuned.status();
   EXPECT_LT(tuned->first_epoch_loss, 0.8 * fresh->first_epoch_loss);
 
+  FlowPolicyConfig narrower = TinyPolicyConfig();
+  narrower.head_hidden = 32;
+  EXPECT_FALSE(TrainFlowPolicy(narrower, demos, o,
+                               ::testing::TempDir() + "/bad.pt", log).ok());
+}
+
+// The velocity of `path`'s policy for the first state of press_button 3.
+std::vector<float> VelocityAtStart(const std::string& path, float tau) {
+  auto policy = engine::LoadTorchScriptModel({path, "cpu", 1});
+  EXPECT_TRUE(policy.ok()) << policy.status();
+  if (!policy.ok()) return {};
+  std::unique_ptr<sim::Task> task = sim::MakeTask("press_button");
+  task->Reset(3);
+  const engine::Observation obs = ToEngineObservation(sim::Observe(*task));
+  const engine::Observation* batch[] = {&obs};
+  auto encoded = (*policy)->Encode(batch);
+  EXPECT_TRUE(encoded.ok()) << encoded.status();
+  std::vector<float> x((*policy)->info().chunk_size(), 0.25f), v(x.size());
+  const int rows[] = {0};
+  const float taus[] = {tau};
+  EXPECT_TRUE((*policy)->Velocity(**encoded, rows, x, taus, absl::MakeSpan(v)).ok());
+  return v;
+}
+
+TEST_F(CorrectionsTest, AWidenedHeadStartsAsTheSavedOneAndPutsItsUnitsToUse) {
+  const std::vector<sim::DemoSample> demos = Demos();
+  std::ostringstream log;
   FlowPolicyConfig wider = TinyPolicyConfig();
   wider.head_hidden = 96;
-  EXPECT_FALSE(TrainFlowPolicy(wider, demos, o,
-                               ::testing::TempDir() + "/bad.pt", log).ok());
+  TrainOptions o = Quick(0);
+  o.init_from = *path_;
+  const std::string widened = ::testing::TempDir() + "/widened.pt";
+  auto start = TrainFlowPolicy(wider, demos, o, widened, log);
+  ASSERT_TRUE(start.ok()) << start.status();
+  auto saved = TrainFlowPolicy(TinyPolicyConfig(), demos, o,
+                               ::testing::TempDir() + "/same.pt", log);
+  ASSERT_TRUE(saved.ok()) << saved.status();
+  EXPECT_GT(start->parameters, saved->parameters);
+  for (float tau : {0.9f, 0.3f}) {
+    const std::vector<float> a = VelocityAtStart(*path_, tau);
+    const std::vector<float> b = VelocityAtStart(widened, tau);
+    ASSERT_EQ(a.size(), b.size());
+    for (size_t i = 0; i < a.size(); ++i) ASSERT_NEAR(a[i], b[i], 1e-4) << i;
+  }
+  // Fine-tuned, it starts from the trained function, not from scratch.
+  o.epochs = 1;
+  o.seed = 5;
+  auto tuned = TrainFlowPolicy(wider, demos, o,
+                               ::testing::TempDir() + "/widened_tuned.pt", log);
+  ASSERT_TRUE(tuned.ok()) << tuned.status();
+  o.init_from.clear();
+  auto fresh = TrainFlowPolicy(wider, demos, o,
+                               ::testing::TempDir() + "/wide_fresh.pt", log);
+  ASSERT_TRUE(fresh.ok()) << fresh.status();
+  EXPECT_LT(tuned->first_epoch_loss, 0.8 * fresh->first_epoch_loss);
 }
 
 // On a layout where the demo policy's jaws shut beside the block, the

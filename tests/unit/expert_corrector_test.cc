@@ -333,6 +333,58 @@ TEST(CorrectorTest, KeepsTheModeThePolicyBeganIn) {
   EXPECT_EQ(*second, right);
 }
 
+// press_button 7's expert chunks from the start, one per side of the post.
+std::vector<float> StartChunk(const Task& task, int mode) {
+  auto plan = Expert(task, mode).Plan();
+  std::vector<float> chunk;
+  for (int k = 0; k < kHorizon; ++k) {
+    chunk.insert(chunk.end(), (*plan)[k].begin(), (*plan)[k].end());
+  }
+  return chunk;
+}
+
+TEST(CorrectorTest, DrawsAModeWhereThePolicyHasNotTakenOneAndKeepsATakenOne) {
+  std::unique_ptr<Task> task = MakeTask("press_button");
+  task->Reset(7);
+  const std::vector<float> left = StartChunk(*task, 0), right = StartChunk(*task, 1);
+  ASSERT_NE(left, right);
+  // A chunk 40% of the way from left to right has not taken a side
+  // (decided = 0.5: within a third of the way of one).
+  std::vector<float> between(left.size());
+  for (size_t i = 0; i < left.size(); ++i) {
+    between[i] = 0.6f * left[i] + 0.4f * right[i];
+  }
+  ModeChoice choice;
+  choice.draw_undecided = true;
+  int drew_left = 0, drew_right = 0;
+  for (uint64_t seed = 0; seed < 40; ++seed) {
+    choice.seed = seed;
+    ExpertCorrector expert(*task, 2, ReachTolerance{}, choice);
+    for (int call = 0; call < 3; ++call) {  // nothing is kept meanwhile
+      auto label = expert.Label(task->scene().joints, between, kHorizon);
+      ASSERT_TRUE(label.ok()) << label.status();
+      ASSERT_TRUE(*label == left || *label == right);
+      (*label == left ? drew_left : drew_right) += 1;
+    }
+  }
+  EXPECT_GT(drew_left, 30);
+  EXPECT_GT(drew_right, 30);
+  // A chunk near one side has taken it, and keeps it.
+  std::vector<float> near_right(left.size());
+  for (size_t i = 0; i < left.size(); ++i) {
+    near_right[i] = 0.1f * left[i] + 0.9f * right[i];
+  }
+  ExpertCorrector expert(*task, 2, ReachTolerance{}, choice);
+  EXPECT_EQ(*expert.Label(task->scene().joints, near_right, kHorizon), right);
+  for (int call = 0; call < 3; ++call) {
+    EXPECT_EQ(*expert.Label(task->scene().joints, between, kHorizon), right);
+  }
+  // By default the nearest is taken at once, even from between.
+  ExpertCorrector nearest(*task);
+  EXPECT_EQ(*nearest.Label(task->scene().joints, between, kHorizon), left);
+  EXPECT_EQ(*nearest.Label(task->scene().joints, right, kHorizon), left);
+}
+
 TEST(CorrectorTest, RefusesAChunkOfTheWrongSize) {
   std::unique_ptr<Task> task = MakeTask("press_button");
   task->Reset(0);

@@ -81,12 +81,16 @@ std::vector<Job> Jobs(const CorrectionOptions& o) {
   return jobs;
 }
 
-absl::StatusOr<Robot> Start(const Job& job) {
+absl::StatusOr<Robot> Start(const Job& job, const CorrectionOptions& o) {
   Robot r{job, sim::MakeTask(job.task), nullptr, 0, {}};
   if (!r.task) return absl::InvalidArgumentError(absl::StrCat("no task ", job.task));
   r.task->Reset(job.seed);
   r.grasps = Grasps(*r.task);
-  r.expert = std::make_unique<sim::ExpertCorrector>(*r.task);
+  sim::ModeChoice choice;
+  choice.draw_undecided = o.draw_undecided_modes;
+  choice.seed = SplitMix64::Mix(o.noise_seed ^ SplitMix64::Mix(job.index));
+  r.expert = std::make_unique<sim::ExpertCorrector>(*r.task, 2,
+                                                    sim::ReachTolerance{}, choice);
   return r;
 }
 
@@ -180,7 +184,7 @@ absl::StatusOr<CorrectionSet> CollectCorrections(
   for (;;) {
     while (robots.size() < static_cast<size_t>(std::max(1, o.batch)) &&
            next < jobs.size()) {
-      auto r = Start(jobs[next++]);
+      auto r = Start(jobs[next++], o);
       if (!r.ok()) return r.status();
       robots.push_back(*std::move(r));
     }

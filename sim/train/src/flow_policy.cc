@@ -176,8 +176,36 @@ FlowPolicyConfig ConfigOf(const torch::jit::Module& m,
   return c;
 }
 
+// Copies `saved` into the leading block of `into` (a head layer widened
+// from `saved`'s width to `into`'s), or all of it when the shapes agree.
+bool CopyLeading(const at::Tensor& saved, at::Tensor into) {
+  if (saved.dim() != into.dim()) return false;
+  at::Tensor block = into;
+  for (int64_t d = 0; d < saved.dim(); ++d) {
+    if (saved.size(d) > into.size(d)) return false;
+    block = block.narrow(d, 0, saved.size(d));
+  }
+  block.copy_(saved);
+  return true;
+}
+
+// After CopyLeading into a head widened from `from` units: the units
+// added feed none of the old ones nor the output, so the widened head
+// computes what the saved one did, and training puts them to use (their
+// incoming weights keep their random start).
+void SilenceAddedUnits(torch::jit::Module& m, int layers, int64_t from) {
+  for (int i = 1; i <= layers; ++i) {
+    const std::string name = i < layers ? absl::StrCat("h", i, "_w") : "out_w";
+    at::Tensor w = m.attr(name).toTensor();
+    const int64_t old_out = i < layers ? from : w.size(1);
+    w.narrow(0, from, w.size(0) - from).narrow(1, 0, old_out).zero_();
+  }
+}
+
 // A fresh policy of `c`'s shape holding the weights saved at `path`, whose
-// vocabulary replaces `vocab`.
+// vocabulary replaces `vocab`. The saved head may be narrower than `c`'s
+// (the same layers, fewer units): it is widened without changing what it
+// computes.
 absl::StatusOr<torch::jit::Module> StartFrom(const std::string& path,
                                              const FlowPolicyConfig& c,
                                              std::vector<std::string>& vocab) {
@@ -185,7 +213,7 @@ absl::StatusOr<torch::jit::Module> StartFrom(const std::string& path,
   const FlowPolicyConfig s = ConfigOf(saved, vocab);
   if (s.horizon != c.horizon || s.image_size != c.image_size ||
       s.conv_channels != c.conv_channels || s.cond_dim != c.cond_dim ||
-      s.head_hidden != c.head_hidden || s.head_layers != c.head_layers ||
+      s.head_hidden > c.head_hidden || s.head_layers != c.head_layers ||
       s.edge_orientation != c.edge_orientation || s.tip_pose != c.tip_pose) {
     return absl::InvalidArgumentError(
         absl::StrCat(path, " was built with another configuration"));
@@ -193,12 +221,13 @@ absl::StatusOr<torch::jit::Module> StartFrom(const std::string& path,
   torch::jit::Module m = Build(c, vocab, KeySource::kEncoderOutputs);
   torch::NoGradGuard no_grad;
   for (const auto& p : saved.named_parameters()) {
-    if (!m.hasattr(p.name) ||
-        m.attr(p.name).toTensor().sizes() != p.value.sizes()) {
+    if (!m.hasattr(p.name) || !CopyLeading(p.value, m.attr(p.name).toTensor())) {
       return absl::InvalidArgumentError(absl::StrCat(
           path, " has a parameter ", p.name, " this encoder does not"));
     }
-    m.attr(p.name).toTensor().copy_(p.value);
+  }
+  if (s.head_hidden < c.head_hidden) {
+    SilenceAddedUnits(m, c.head_layers, s.head_hidden);
   }
   return m;
 }

@@ -15,10 +15,12 @@
 #define ACTIONCACHE_SIM_EXPERT_CORRECTOR_H_
 
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"
+#include "actioncache/common/splitmix64.h"
 #include "actioncache/sim/task.h"
 
 namespace actioncache::sim {
@@ -38,13 +40,27 @@ struct ReachTolerance {
   double gripper = 0.1;   // rad of the jaws' joint
 };
 
+// How Label picks a mode where the modes part. By default the mode nearest
+// the policy's chunk, kept from then on. With `draw_undecided`, a chunk
+// that has not taken a mode (its distance to the nearest mode's targets
+// above `decided` times its distance to the next) gets a mode drawn at
+// random, as the demonstrations draw one per episode, and nothing is kept
+// until a chunk has taken one: the labels stay as multimodal as the
+// demonstrations where the policy has not chosen.
+struct ModeChoice {
+  bool draw_undecided = false;
+  double decided = 0.5;
+  uint64_t seed = 0;  // of the draws
+};
+
 class ExpertCorrector {
  public:
   // Takes the task's waypoints for modes 0 .. modes - 1 now, as the expert
   // plans once per episode; starts tracking from the arm's pose.
   // `task` must outlive the corrector.
   explicit ExpertCorrector(const Task& task, int modes = 2,
-                           ReachTolerance tolerance = {});
+                           ReachTolerance tolerance = {},
+                           ModeChoice choice = {});
 
   // Advances every mode past the waypoints the arm is past now, in order
   // (see ReachTolerance). The spot before a grasp is also past once jaws
@@ -65,7 +81,8 @@ class ExpertCorrector {
   // wrist), the mode whose targets are nearest `policy_chunk` (same size;
   // empty: the first) is chosen and kept for the episode, as the expert
   // keeps one mode per demonstration: a policy wavering between modes
-  // is taught to finish the one it began, not to switch back and forth.
+  // is taught to finish the one it began, not to switch back and forth
+  // (see ModeChoice for chunks that have not begun one).
   // Out of reach: OUT_OF_RANGE.
   absl::StatusOr<std::vector<float>> Label(
       const Joints& q, absl::Span<const float> policy_chunk, int horizon);
@@ -77,6 +94,9 @@ class ExpertCorrector {
  private:
   // Whether the arm at `q` is past w[k].
   bool Past(const Joints& q, const std::vector<Waypoint>& w, size_t k) const;
+  // Whether a chunk at squared distances `d` from the modes' targets has
+  // taken the mode `nearest` (ModeChoice::decided).
+  bool Decided(const std::vector<double>& d, int nearest) const;
   absl::StatusOr<std::vector<float>> Targets(const Joints& q, int mode,
                                              int horizon) const;
 
@@ -97,6 +117,8 @@ class ExpertCorrector {
   std::vector<size_t> next_;
   int mode_ = -1;  // the mode kept, once chosen
   ReachTolerance tolerance_;
+  ModeChoice choice_;
+  SplitMix64 draws_;
 };
 
 }  // namespace actioncache::sim

@@ -34,6 +34,9 @@ struct CorrectionOptions {
   // anything but the named object (a missed grasp, a distractor): their
   // labels let go, and they look much like a carry.
   bool skip_missed_grasps = false;
+  // Where the policy's chunk has not taken a mode, label with one drawn at
+  // random (sim::ModeChoice::draw_undecided) rather than the nearest.
+  bool draw_undecided_modes = false;
 };
 
 // How the policy's jaws first shut in an episode: holding the body the

@@ -69,7 +69,9 @@ struct TrainOptions {
   bool save_every_epoch = false;  // also write out_path after each epoch
   // If set, training starts from this saved demo policy's weights (and
   // its vocabulary) instead of random ones: fine-tuning, e.g. on
-  // corrections. Its configuration must match.
+  // corrections. Its configuration must match, but for a head that may
+  // be wider (head_hidden): the saved head is widened without changing
+  // what it computes, the added units taking part as training goes on.
   std::string init_from;
   // If set, the same weights are also saved here with key_source made
   // from the encoder's inputs (pixels, state, words) instead of its outputs.
