@@ -27,6 +27,8 @@
 
 ABSL_FLAG(double, seconds, 3.0, "duration of each throughput run");
 ABSL_FLAG(int32_t, repeats, 40, "Predicts per latency row");
+ABSL_FLAG(int32_t, threads, 1, "LibTorch intra-op threads");
+ABSL_FLAG(int32_t, blas_threads, 0, "OpenBLAS threads (0: one per core)");
 ABSL_FLAG(int64_t, capacity, 3000, "entries in the cache for the hit path");
 ABSL_FLAG(std::string, cache_target, "",
           "host:port of a running cache_service to use instead of one served "
@@ -212,7 +214,10 @@ double Throughput(engine::ModelBackend& model, bool batching, int robots,
 
 int main(int argc, char** argv) {
   absl::ParseCommandLine(argc, argv);
-  auto model = engine::LoadTorchScriptModel({AC_BENCH_POLICY, "cpu", 1});
+  engine::TorchScriptOptions to{AC_BENCH_POLICY, "cpu",
+                                absl::GetFlag(FLAGS_threads)};
+  to.blas_threads = absl::GetFlag(FLAGS_blas_threads);
+  auto model = engine::LoadTorchScriptModel(to);
   if (!model.ok()) {
     std::fprintf(stderr, "%s\n", model.status().ToString().c_str());
     return 1;

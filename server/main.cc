@@ -23,6 +23,9 @@ ABSL_FLAG(std::string, port_file, "", "write the bound port here once listening"
 ABSL_FLAG(std::string, model, "", "TorchScript policy file (required)");
 ABSL_FLAG(std::string, device, "cpu", "cpu or cuda:N");
 ABSL_FLAG(int32_t, threads, 1, "LibTorch intra-op threads");
+ABSL_FLAG(int32_t, blas_threads, 0,
+          "threads of the OpenBLAS LibTorch runs on (0: OpenBLAS's own, one "
+          "per core; 1 on cores shared with busy processes)");
 ABSL_FLAG(std::string, cache, "127.0.0.1:50052",
           "cache_service host:port, 'embedded' (in-process, see --cache_db) "
           "or 'none'");
@@ -127,9 +130,11 @@ void Maintain(actioncache::policy_grpc::PolicyServiceImpl* service,
 
 int Serve() {
   actioncache::rpc::BlockShutdownSignals();
-  auto model = engine::LoadTorchScriptModel(
-      {absl::GetFlag(FLAGS_model), absl::GetFlag(FLAGS_device),
-       absl::GetFlag(FLAGS_threads)});
+  engine::TorchScriptOptions to{absl::GetFlag(FLAGS_model),
+                                absl::GetFlag(FLAGS_device),
+                                absl::GetFlag(FLAGS_threads)};
+  to.blas_threads = absl::GetFlag(FLAGS_blas_threads);
+  auto model = engine::LoadTorchScriptModel(to);
   if (!model.ok()) {
     spdlog::critical("{}", model.status().ToString());
     return 1;

@@ -16,6 +16,7 @@ set_source_files_properties(src/key_projection.cc PROPERTIES COMPILE_OPTIONS "-O
 # compiles against LibTorch headers.
 if(ACTIONCACHE_WITH_TORCH)
   add_library(ac_engine_torch src/torchscript_backend.cc)
-  target_link_libraries(ac_engine_torch PUBLIC ac_engine PRIVATE ${TORCH_LIBRARIES})
+  target_link_libraries(ac_engine_torch PUBLIC ac_engine PRIVATE ${TORCH_LIBRARIES}
+    ${CMAKE_DL_LIBS})
   target_include_directories(ac_engine_torch PRIVATE ${TORCH_INCLUDE_DIRS})
 endif()

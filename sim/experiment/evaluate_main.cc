@@ -31,6 +31,8 @@ ABSL_FLAG(int64_t, capacity, 3000, "live cache capacity");
 ABSL_FLAG(std::string, policy, "lfu", "live replacement policy");
 ABSL_FLAG(int32_t, execute_steps, 5, "steps of each chunk executed");
 ABSL_FLAG(int32_t, threads, 1, "LibTorch threads per policy_server");
+ABSL_FLAG(int32_t, blas_threads, 1,
+          "OpenBLAS threads per policy_server (0: one per core)");
 ABSL_FLAG(int32_t, robot_nice, 10,
           "nice value of the simulated robots' threads (0: same priority "
           "as the servers)");
@@ -71,6 +73,7 @@ actioncache::experiment::ExperimentOptions OptionsFromFlags() {
   o.execute_steps = absl::GetFlag(FLAGS_execute_steps);
   o.robot_nice = absl::GetFlag(FLAGS_robot_nice);
   o.threads = absl::GetFlag(FLAGS_threads);
+  o.blas_threads = absl::GetFlag(FLAGS_blas_threads);
   return o;
 }
 

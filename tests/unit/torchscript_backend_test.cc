@@ -3,6 +3,7 @@
 // serve unchanged; their outputs are checked against closed forms.
 #include "actioncache/engine/torchscript_backend.h"
 
+#include <dlfcn.h>
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -132,6 +133,19 @@ TEST(TorchScriptBackendTest, CppBuiltModelServes) {
   ASSERT_TRUE(m->Velocity(**enc, rows, x, tau, absl::MakeSpan(v)).ok());
   EXPECT_FLOAT_EQ(v[0], 2 * (3 - 1) * 0.5f);
   EXPECT_FLOAT_EQ(v[2], 0.0f);
+}
+
+// Where LibTorch runs on OpenBLAS, blas_threads sets OpenBLAS's pool, which
+// LibTorch's own thread count does not reach.
+TEST(TorchScriptBackendTest, BlasThreadsReachOpenBlas) {
+  using GetThreads = int (*)();
+  auto get = reinterpret_cast<GetThreads>(
+      dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
+  if (get == nullptr) GTEST_SKIP() << "LibTorch does not run on OpenBLAS here";
+  TorchScriptOptions o{AC_CPP_POLICY, "cpu", 1};
+  o.blas_threads = 1;
+  ASSERT_TRUE(LoadTorchScriptModel(o).ok());
+  EXPECT_EQ(get(), 1);
 }
 
 TEST(TorchScriptBackendTest, BadFilesAreErrorsNotCrashes) {

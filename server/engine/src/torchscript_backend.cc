@@ -3,6 +3,7 @@
 #include "actioncache/engine/torchscript_backend.h"
 
 #include <ATen/Parallel.h>
+#include <dlfcn.h>
 #include <torch/script.h>
 
 #include <algorithm>
@@ -329,6 +330,16 @@ absl::Status TorchScriptBackend::WarmUp() {
   return Velocity(*e, rows, x, tau, absl::MakeSpan(v));
 }
 
+// Sets the threads of the OpenBLAS LibTorch runs on (TorchScriptOptions::
+// blas_threads); a no-op with any other BLAS.
+void SetBlasThreads(int threads) {
+  using SetThreads = void (*)(int);
+  if (auto set = reinterpret_cast<SetThreads>(
+          dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) {
+    set(threads);
+  }
+}
+
 }  // namespace
 
 absl::StatusOr<std::unique_ptr<ModelBackend>> LoadTorchScriptModel(
@@ -336,6 +347,7 @@ absl::StatusOr<std::unique_ptr<ModelBackend>> LoadTorchScriptModel(
   std::unique_ptr<TorchScriptBackend> backend;
   try {
     if (options.threads > 0) at::set_num_threads(options.threads);
+    if (options.blas_threads > 0) SetBlasThreads(options.blas_threads);
     const torch::Device device(options.device);
     torch::jit::Module module = torch::jit::load(options.path, device);
     module.eval();

@@ -21,6 +21,7 @@ std::vector<std::string> ServerFlags(const ExperimentOptions& o,
           absl::StrCat("--capacity=", capacity),
           absl::StrCat("--policy=", o.policy),
           absl::StrCat("--threads=", o.threads),
+          absl::StrCat("--blas_threads=", o.blas_threads),
           absl::StrCat("--t_hit=", o.t_hit), "--n_hit_levels=0,1,2"};
 }
 
@@ -192,9 +193,10 @@ absl::StatusOr<ExperimentResults> RunExperiment(const ExperimentOptions& o,
                    Services::Start({o.bin_dir, o.work_dir}));
   RETURN_IF_ERROR(s->StartPolicyServer(
       "main", ServerFlags(o, o.model, "outputs", o.capacity)));
-  std::vector<std::string> nfe1 = {absl::StrCat("--model=", o.model),
-                                   "--num_steps=1", "--cache=none",
-                                   absl::StrCat("--threads=", o.threads)};
+  std::vector<std::string> nfe1 = {
+      absl::StrCat("--model=", o.model), "--num_steps=1", "--cache=none",
+      absl::StrCat("--threads=", o.threads),
+      absl::StrCat("--blas_threads=", o.blas_threads)};
   RETURN_IF_ERROR(s->StartPolicyServer("nfe1", nfe1));
   Runner run(o, *s, log);
   ASSIGN_OR_RETURN(r.prefill, run.Prefill("main"));

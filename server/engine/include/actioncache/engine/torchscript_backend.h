@@ -32,6 +32,12 @@ struct TorchScriptOptions {
   std::string device = "cpu";
   // LibTorch intra-op threads (process-wide); 0 leaves LibTorch's setting.
   int threads = 0;
+  // Threads of the OpenBLAS that LibTorch runs its GEMMs on, where it does
+  // (process-wide; ignored with another BLAS). LibTorch's count does not
+  // reach it, and its workers spin between calls: on cores shared with
+  // other busy processes, 1 keeps them free. 0 leaves OpenBLAS's own (one
+  // per core), the faster choice on cores of its own.
+  int blas_threads = 0;
 };
 
 absl::StatusOr<std::unique_ptr<ModelBackend>> LoadTorchScriptModel(

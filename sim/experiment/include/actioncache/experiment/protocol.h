@@ -49,6 +49,9 @@ struct ExperimentOptions {
   std::vector<int64_t> capacities = {100, 300, 1000};  // cache-size sweep
   int64_t replay_capacity = 100;
   int threads = 1;                 // LibTorch threads per policy_server
+  // policy_server --blas_threads: 1, as the servers share two cores with
+  // each other and the simulated robots.
+  int blas_threads = 1;
 };
 
 // One condition measured over several noise seeds.
