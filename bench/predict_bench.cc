@@ -29,6 +29,8 @@ ABSL_FLAG(double, seconds, 3.0, "duration of each throughput run");
 ABSL_FLAG(int32_t, repeats, 40, "Predicts per latency row");
 ABSL_FLAG(int32_t, threads, 1, "LibTorch intra-op threads");
 ABSL_FLAG(int32_t, blas_threads, 0, "OpenBLAS threads (0: one per core)");
+ABSL_FLAG(bool, prefetch_head, false,
+          "keep the head's weights warm while a lookup is in flight");
 ABSL_FLAG(int64_t, capacity, 3000, "entries in the cache for the hit path");
 ABSL_FLAG(std::string, cache_target, "",
           "host:port of a running cache_service to use instead of one served "
@@ -134,6 +136,7 @@ void Latency(engine::ModelBackend& model, int repeats) {
   engine::EngineOptions eo;
   eo.max_batch = 1;
   eo.max_queue_delay = absl::ZeroDuration();
+  eo.prefetch_head = absl::GetFlag(FLAGS_prefetch_head);
   eo.cache_namespace = "bench";
   eo.n_hit_levels = {0, 1};
   eo.capacity = absl::GetFlag(FLAGS_capacity) + 100;

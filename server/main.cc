@@ -46,6 +46,9 @@ ABSL_FLAG(std::string, policy, "lru", "replacement policy of new namespaces");
 ABSL_FLAG(int32_t, num_steps, 0,
           "denoising steps N of a full generation; 0 = the model's (set 1 "
           "for the base NFE 1 baseline)");
+ABSL_FLAG(bool, prefetch_head, false,
+          "while a batch's cache lookup is in flight, keep the action head's "
+          "weights in the CPU caches (for cores shared with busy processes)");
 ABSL_FLAG(int32_t, max_batch, 32, "largest Predict batch");
 ABSL_FLAG(int64_t, max_queue_delay_us, 2000,
           "how long the first request of a batch waits for others");
@@ -66,6 +69,7 @@ absl::StatusOr<engine::EngineOptions> EngineOptionsFromFlags() {
   engine::EngineOptions o;
   o.max_batch = absl::GetFlag(FLAGS_max_batch);
   o.num_steps = absl::GetFlag(FLAGS_num_steps);
+  o.prefetch_head = absl::GetFlag(FLAGS_prefetch_head);
   o.max_queue_delay = absl::Microseconds(absl::GetFlag(FLAGS_max_queue_delay_us));
   o.max_queue = absl::GetFlag(FLAGS_max_queue);
   o.cache_namespace = absl::GetFlag(FLAGS_cache_namespace);

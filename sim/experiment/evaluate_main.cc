@@ -33,6 +33,9 @@ ABSL_FLAG(int32_t, execute_steps, 5, "steps of each chunk executed");
 ABSL_FLAG(int32_t, threads, 1, "LibTorch threads per policy_server");
 ABSL_FLAG(int32_t, blas_threads, 1,
           "OpenBLAS threads per policy_server (0: one per core)");
+ABSL_FLAG(bool, prefetch_head, true,
+          "policy_server --prefetch_head (the head's weights kept warm while "
+          "a lookup is in flight)");
 ABSL_FLAG(int32_t, robot_nice, 10,
           "nice value of the simulated robots' threads (0: same priority "
           "as the servers)");
@@ -74,6 +77,7 @@ actioncache::experiment::ExperimentOptions OptionsFromFlags() {
   o.robot_nice = absl::GetFlag(FLAGS_robot_nice);
   o.threads = absl::GetFlag(FLAGS_threads);
   o.blas_threads = absl::GetFlag(FLAGS_blas_threads);
+  o.prefetch_head = absl::GetFlag(FLAGS_prefetch_head);
   return o;
 }
 

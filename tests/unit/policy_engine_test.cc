@@ -70,8 +70,18 @@ class FakeModel final : public ModelBackend {
     }
     return absl::OkStatus();
   }
+  // Waits (at most 10 s) for the lookup it runs beside to finish.
+  void PrefetchHead(const absl::Notification& done) override {
+    ++prefetches;
+    const absl::Time give_up = absl::Now() + absl::Seconds(10);
+    while (!done.HasBeenNotified() && absl::Now() < give_up) {
+      absl::SleepFor(absl::Microseconds(50));
+    }
+    prefetched_until_done += done.HasBeenNotified();
+  }
 
   std::atomic<int> encode_calls{0};
+  std::atomic<int> prefetches{0}, prefetched_until_done{0};
   std::atomic<int> max_batch{0};
 
  private:
@@ -243,6 +253,30 @@ TEST_F(PolicyEngineTest, BypassAndReadOnlyNeverStage) {
   EXPECT_FALSE(b->cache.staged);
   engine->FlushStaging();
   EXPECT_EQ(cache_->GetStats(kNs)->pending_entries, 0);
+}
+
+TEST_F(PolicyEngineTest, KeepsTheHeadWarmUntilTheLookupReturns) {
+  EngineOptions on;
+  on.prefetch_head = true;
+  auto engine = Engine(on);
+  PredictInput bypass = Input("ep-1", {1, 2, 3, 4});
+  bypass.options.bypass_cache = true;
+  ASSERT_TRUE(engine->PredictSync(std::move(bypass)).ok());
+  EXPECT_EQ(model_.prefetches, 0);  // no lookup to wait on
+  PredictInput ro = Input("ep-2", {1, 2, 3, 4});
+  ro.options.read_only_cache = true;
+  auto looked = engine->PredictSync(std::move(ro));
+  ASSERT_TRUE(looked.ok()) << looked.status();
+  // The lookup ran beside the prefetch, which stopped when it returned.
+  EXPECT_EQ(model_.prefetches, 1);
+  EXPECT_EQ(model_.prefetched_until_done, 1);
+  PredictInput again = Input("ep-3", {1, 2, 3, 4});
+  again.options.read_only_cache = true;
+  auto plain = Engine()->PredictSync(std::move(again));  // off by default
+  ASSERT_TRUE(plain.ok()) << plain.status();
+  EXPECT_EQ(model_.prefetches, 1);
+  EXPECT_EQ(plain->actions, looked->actions);
+  EXPECT_EQ(plain->cache.similarity, looked->cache.similarity);
 }
 
 TEST_F(PolicyEngineTest, FallsBackToFullNfeWhenTheCacheIsDown) {

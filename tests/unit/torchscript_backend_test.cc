@@ -8,6 +8,7 @@
 
 #include <cstring>
 #include <fstream>
+#include <thread>
 
 #include "actioncache/engine/flow_sampler.h"
 
@@ -146,6 +147,22 @@ TEST(TorchScriptBackendTest, BlasThreadsReachOpenBlas) {
   o.blas_threads = 1;
   ASSERT_TRUE(LoadTorchScriptModel(o).ok());
   EXPECT_EQ(get(), 1);
+}
+
+TEST(TorchScriptBackendTest, PrefetchHeadReturnsOnceTheLookupIsDone) {
+  auto m = Load(AC_CPP_POLICY);
+  ASSERT_TRUE(m);
+  absl::Notification already;
+  already.Notify();
+  m->PrefetchHead(already);
+  absl::Notification later;
+  std::thread lookup([&] {
+    absl::SleepFor(absl::Milliseconds(20));
+    later.Notify();
+  });
+  m->PrefetchHead(later);  // returns only once notified
+  EXPECT_TRUE(later.HasBeenNotified());
+  lookup.join();
 }
 
 TEST(TorchScriptBackendTest, BadFilesAreErrorsNotCrashes) {

@@ -55,7 +55,8 @@ class SamplerAdapter final : public VelocityFn {
   absl::Time last_end_;
 };
 
-// Thread-safety: Predict from any thread; batches run on worker_ only;
+// Thread-safety: Predict from any thread; batches run on worker_ only
+// (a batch's lookup on looker_, while worker_ waits for it);
 // staging on stager_; counters guarded by stats_mu_.
 class PolicyEngineImpl final : public PolicyEngine {
  public:
@@ -73,6 +74,7 @@ class PolicyEngineImpl final : public PolicyEngine {
       ModelInfo info = model_.info();
       info.num_steps = num_steps_;
       binding_ = std::make_unique<CacheBinding>(o, info, fingerprint_, cache);
+      if (o.prefetch_head) looker_ = std::make_unique<ThreadPool>(1);
     }
     stager_ = std::make_unique<ThreadPool>(1);
     worker_ = std::thread([this] { Work(); });
@@ -133,6 +135,8 @@ class PolicyEngineImpl final : public PolicyEngine {
                                  bool* fallback);
   absl::Status LookupRows(std::vector<Pending>& batch,
                           std::vector<RowPlan>& plans);
+  absl::Status LookupPrefetching(std::vector<Pending>& batch,
+                                 std::vector<RowPlan>& plans);
   std::vector<SampleRequest> SampleRequests(const std::vector<Pending>& batch,
                                             const std::vector<RowPlan>& plans,
                                             bool fallback);
@@ -147,6 +151,7 @@ class PolicyEngineImpl final : public PolicyEngine {
   std::unique_ptr<CacheBinding> binding_;
   BatchQueue<Pending> queue_;
   std::unique_ptr<ThreadPool> stager_;
+  std::unique_ptr<ThreadPool> looker_;  // lookups while the head prefetches
   std::thread worker_;
 
   absl::Mutex active_mu_;
@@ -263,10 +268,26 @@ std::vector<RowPlan> PolicyEngineImpl::PlanCache(std::vector<Pending>& batch,
     plans[i].key.assign(keys->begin() + i * d, keys->begin() + (i + 1) * d);
   }
   start = absl::Now();
-  const absl::Status looked = LookupRows(batch, plans);
+  const absl::Status looked = LookupPrefetching(batch, plans);
   t.lookup_us = Micros(absl::Now() - start);
   if (!looked.ok()) return off();
   return plans;
+}
+
+// The lookup runs on looker_ while this thread keeps the head's weights
+// warm; the batch goes on when the lookup is done.
+absl::Status PolicyEngineImpl::LookupPrefetching(std::vector<Pending>& batch,
+                                                 std::vector<RowPlan>& plans) {
+  if (!looker_) return LookupRows(batch, plans);
+  absl::Status looked;
+  absl::Notification done;
+  looker_->Schedule([&] {
+    looked = LookupRows(batch, plans);
+    done.Notify();
+  });
+  model_.PrefetchHead(done);
+  done.WaitForNotification();
+  return looked;
 }
 
 std::vector<SampleRequest> PolicyEngineImpl::SampleRequests(

@@ -7,6 +7,7 @@
 #include <torch/script.h>
 
 #include <algorithm>
+#include <atomic>
 #include <map>
 
 #include "absl/strings/str_cat.h"
@@ -94,7 +95,13 @@ class TorchScriptBackend final : public ModelBackend {
  public:
   TorchScriptBackend(torch::jit::Module module, ModelInfo info,
                      torch::Device device)
-      : module_(std::move(module)), info_(std::move(info)), device_(device) {}
+      : module_(std::move(module)), info_(std::move(info)), device_(device) {
+    for (const at::Tensor& p : module_.parameters()) {
+      if (!p.is_cpu() || !p.is_contiguous()) continue;
+      weights_.emplace_back(static_cast<const unsigned char*>(p.data_ptr()),
+                            p.nbytes());
+    }
+  }
 
   const ModelInfo& info() const override { return info_; }
 
@@ -133,6 +140,24 @@ class TorchScriptBackend final : public ModelBackend {
     }
   }
 
+  // Reads one byte of every cache line of the parameters (those on the
+  // CPU), over and over, until `done`; checks it every 64 KB.
+  void PrefetchHead(const absl::Notification& done) override {
+    if (weights_.empty()) return;
+    unsigned char sum = 0;
+    for (;;) {
+      for (const auto& [data, bytes] : weights_) {
+        for (size_t at = 0; at < bytes; at += 64) {
+          sum += data[at];
+          if (at % 65536 == 0 && done.HasBeenNotified()) {
+            prefetched_.store(sum, std::memory_order_relaxed);
+            return;
+          }
+        }
+      }
+    }
+  }
+
  private:
   at::Tensor Stack(absl::Span<const Observation* const> batch,
                    const std::vector<int>& rows, const TensorSpec& spec) const;
@@ -150,6 +175,9 @@ class TorchScriptBackend final : public ModelBackend {
   torch::jit::Module module_;
   ModelInfo info_;
   const torch::Device device_;
+  // The parameters' memory where it is on the CPU, for PrefetchHead.
+  std::vector<std::pair<const unsigned char*, size_t>> weights_;
+  std::atomic<unsigned char> prefetched_{0};
 
   absl::Mutex projection_mu_;
   const KeyProjection* indexed_ ABSL_GUARDED_BY(projection_mu_) = nullptr;

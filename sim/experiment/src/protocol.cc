@@ -22,7 +22,9 @@ std::vector<std::string> ServerFlags(const ExperimentOptions& o,
           absl::StrCat("--policy=", o.policy),
           absl::StrCat("--threads=", o.threads),
           absl::StrCat("--blas_threads=", o.blas_threads),
-          absl::StrCat("--t_hit=", o.t_hit), "--n_hit_levels=0,1,2"};
+          absl::StrCat("--t_hit=", o.t_hit), "--n_hit_levels=0,1,2",
+          absl::StrCat("--prefetch_head=",
+                       o.prefetch_head ? "true" : "false")};
 }
 
 v1::PredictOptions CacheOptions(float t_hit, int n_hit) {

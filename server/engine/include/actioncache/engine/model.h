@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "absl/synchronization/notification.h"
 #include "absl/types/span.h"
 #include "actioncache/engine/flow_sampler.h"
 #include "actioncache/engine/key_projection.h"
@@ -98,6 +99,12 @@ class ModelBackend {
                                 absl::Span<const float> x,
                                 absl::Span<const float> tau,
                                 absl::Span<float> v) = 0;
+  // Called while the engine waits on the cache before a batch's first
+  // Velocity call: keeps what velocity reads (the action head's weights)
+  // in the processor's caches, which the encoder and the wait push them
+  // out of, until `done` is notified. No-op by default (a GPU's weights
+  // stay where they are).
+  virtual void PrefetchHead(const absl::Notification& done) { (void)done; }
 };
 
 }  // namespace actioncache::engine

@@ -55,6 +55,12 @@ struct EngineOptions {
   // Denoising steps of a full generation; 0 uses the model's N. Fewer
   // steps is the "base NFE" baseline of the paper (e.g. 1).
   int num_steps = 0;
+  // While a batch's lookup is in flight (on a helper thread), the batch's
+  // thread keeps the action head's weights in the CPU's caches
+  // (ModelBackend::PrefetchHead), so a step after the lookup starts warm.
+  // Pays where other busy processes share the cores and evict them (the
+  // simulated fleet); costs a thread hand-off per lookup where not.
+  bool prefetch_head = false;
 };
 
 struct PredictOptions {

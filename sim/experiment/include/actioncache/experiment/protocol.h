@@ -52,6 +52,8 @@ struct ExperimentOptions {
   // policy_server --blas_threads: 1, as the servers share two cores with
   // each other and the simulated robots.
   int blas_threads = 1;
+  // policy_server --prefetch_head, for the same reason.
+  bool prefetch_head = true;
 };
 
 // One condition measured over several noise seeds.
