@@ -15,7 +15,7 @@ BUILD_DIR=${BUILD_DIR:-build}
 MODEL=${MODEL:-models/demo_policy.pt}
 OUT=${OUT:-reports}
 if [ ! -f "$MODEL" ]; then
-  echo "== $MODEL is missing: training it (models/README.md; about 75 minutes)"
+  echo "== $MODEL is missing: training it (models/README.md; about 85 minutes)"
   scripts/train_demo_policy.sh "$MODEL"
 fi
 mkdir -p "$BUILD_DIR/demo"

@@ -42,8 +42,21 @@ ABSL_FLAG(uint64_t, seed, 0, "training seed");
 ABSL_FLAG(int32_t, threads, 2, "LibTorch threads");
 ABSL_FLAG(double, ema_decay, 0.999, "decay of the saved weight average");
 ABSL_FLAG(int32_t, noise_samples, 2, "noise draws per observation and step");
+ABSL_FLAG(double, hit_shift, 0,
+          "train the last steps also on chunks shifted as a cache hit's "
+          "are: offset and drift per arm joint, rad (0: off)");
+ABSL_FLAG(double, hit_shift_roll, 0, "the same for the wrist roll, rad");
+ABSL_FLAG(double, hit_shift_below, 0.2, "shift only draws below this tau");
+ABSL_FLAG(double, hit_shift_share, 1, "share of those draws shifted");
 ABSL_FLAG(std::string, rekey_from, "",
           "no training: write --inputs_key_out from this trained policy");
+ABSL_FLAG(std::string, center_keys_from, "",
+          "no training: write --center_keys_out from this trained policy, "
+          "its keys centred on the mean key of the demonstrations");
+ABSL_FLAG(std::string, center_keys_out, "", "where --center_keys_from writes");
+ABSL_FLAG(bool, standardize_keys, false,
+          "with --center_keys_from: also scale each key dimension to unit "
+          "spread");
 ABSL_FLAG(bool, save_every_epoch, true,
           "rewrite --out after every epoch (a usable policy while training)");
 ABSL_FLAG(std::string, inputs_key_out, "",
@@ -161,6 +174,14 @@ int main(int argc, char** argv) {
             << " samples, " << demos.perturbations << " pushes, "
             << demos.hesitations << " hesitations ("
             << absl::FormatDuration(absl::Now() - start) << ")" << std::endl;
+  if (!absl::GetFlag(FLAGS_center_keys_from).empty()) {
+    const absl::Status s = train::SaveWithCenteredKeys(
+        absl::GetFlag(FLAGS_center_keys_from), demos.samples,
+        absl::GetFlag(FLAGS_standardize_keys),
+        absl::GetFlag(FLAGS_center_keys_out));
+    if (!s.ok()) std::cerr << s << "\n";
+    return s.ok() ? 0 : 1;
+  }
   if (!absl::GetFlag(FLAGS_correct_with).empty()) {
     const absl::Status s = AddCorrections(d, demos.samples);
     if (!s.ok()) {
@@ -184,6 +205,10 @@ int main(int argc, char** argv) {
   o.threads = absl::GetFlag(FLAGS_threads);
   o.ema_decay = absl::GetFlag(FLAGS_ema_decay);
   o.noise_samples = absl::GetFlag(FLAGS_noise_samples);
+  o.hit_shift = absl::GetFlag(FLAGS_hit_shift);
+  o.hit_shift_roll = absl::GetFlag(FLAGS_hit_shift_roll);
+  o.hit_shift_below = absl::GetFlag(FLAGS_hit_shift_below);
+  o.hit_shift_share = absl::GetFlag(FLAGS_hit_shift_share);
   o.save_every_epoch = absl::GetFlag(FLAGS_save_every_epoch);
   o.inputs_key_out = absl::GetFlag(FLAGS_inputs_key_out);
   o.init_from = absl::GetFlag(FLAGS_init_from);

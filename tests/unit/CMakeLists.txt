@@ -24,6 +24,10 @@ ac_add_test(render_test SOURCES render_test.cc LIBS ac_sim)
 if(ACTIONCACHE_WITH_TORCH)
   ac_add_test(trainer_test SOURCES trainer_test.cc LIBS ac_trainer ac_corrections
     ac_engine_torch)
+  ac_add_test(trainer_hits_test SOURCES trainer_hits_test.cc LIBS ac_trainer
+    ac_corrections ac_engine_torch)
+  target_compile_definitions(trainer_hits_test PRIVATE
+    AC_DEMO_POLICY="${PROJECT_SOURCE_DIR}/models/demo_policy.pt")
   ac_add_test(corrections_test SOURCES corrections_test.cc LIBS ac_trainer
     ac_corrections ac_engine_torch)
   target_compile_definitions(corrections_test PRIVATE

@@ -19,13 +19,6 @@
 namespace actioncache::train {
 namespace {
 
-std::vector<sim::DemoSample> Demos() {
-  sim::DemoOptions d;
-  d.layouts = 2;
-  d.every = 3;
-  return sim::CollectDemos(d).samples;
-}
-
 TrainOptions Quick(int epochs) {
   TrainOptions o;
   o.epochs = epochs;
@@ -40,7 +33,7 @@ class CorrectionsTest : public ::testing::Test {
   static void SetUpTestSuite() {
     path_ = new std::string(::testing::TempDir() + "/corrections_tiny.pt");
     std::ostringstream log;
-    ASSERT_TRUE(TrainFlowPolicy(TinyPolicyConfig(), Demos(), Quick(4), *path_, log).ok());
+    ASSERT_TRUE(TrainFlowPolicy(TinyPolicyConfig(), TinyDemos(), Quick(4), *path_, log).ok());
   }
   static void TearDownTestSuite() { delete path_; }
   static std::string* path_;
@@ -87,7 +80,7 @@ TEST_F(CorrectionsTest, LabelsTheStatesThePolicyVisitsDeterministically) {
 }
 
 TEST_F(CorrectionsTest, FineTuningStartsFromTheSavedWeights) {
-  const std::vector<sim::DemoSample> demos = Demos();
+  const std::vector<sim::DemoSample> demos = TinyDemos();
   std::ostringstream log;
   TrainOptions o = Quick(1);
   o.seed = 5;
@@ -125,7 +118,7 @@ std::vector<float> VelocityAtStart(const std::string& path, float tau) {
 }
 
 TEST_F(CorrectionsTest, AWidenedHeadStartsAsTheSavedOneAndPutsItsUnitsToUse) {
-  const std::vector<sim::DemoSample> demos = Demos();
+  const std::vector<sim::DemoSample> demos = TinyDemos();
   std::ostringstream log;
   FlowPolicyConfig wider = TinyPolicyConfig();
   wider.head_hidden = 96;

@@ -133,6 +133,10 @@ torch::jit::Module Build(const FlowPolicyConfig& c,
   std::vector<float> freqs;
   for (int i = 0; i < kFreqs; ++i) freqs.push_back(std::pow(2.0f, i));
   m.register_buffer("freqs", torch::tensor(freqs));
+  if (key_source == KeySource::kCenteredOutputs) {
+    m.register_buffer("key_mean", torch::zeros({feat + c.cond_dim}));
+    m.register_buffer("key_scale", torch::ones({feat + c.cond_dim}));
+  }
   m.define(PolicyScript(key_source, {c.edge_orientation, c.tip_pose}) +
            VelocityScript(c.head_layers));
   return m;
@@ -275,13 +279,39 @@ Batch MakeBatch(const std::vector<sim::DemoSample>& demos,
 // Flow-matching loss of one batch (noise at tau = 1), with `k` draws of
 // (tau, eps) per observation: the encoder runs once for all of them. The
 // head predicts the clean chunk (loss on it), its velocity follows.
-at::Tensor Loss(torch::jit::Module& m, const Batch& batch, int k) {
+// `a` ([B, H, J]) with the rows TrainOptions::hit_shift picks (by `tau`)
+// shifted by a random offset plus a random drift over the horizon.
+at::Tensor HitShifted(const at::Tensor& a, const at::Tensor& tau,
+                      const TrainOptions& o) {
+  if ((o.hit_shift <= 0 && o.hit_shift_roll <= 0) || o.hit_shift_share <= 0) {
+    return a;
+  }
+  const int64_t b = a.size(0), h = a.size(1);
+  std::vector<float> per_joint(kJoints, static_cast<float>(o.hit_shift));
+  per_joint[4] = static_cast<float>(o.hit_shift_roll);
+  per_joint[5] = 0.0f;
+  const at::Tensor scale = torch::tensor(per_joint).view({1, 1, kJoints});
+  const at::Tensor ramp =
+      (torch::arange(h).to(torch::kFloat) / std::max<int64_t>(1, h - 1))
+          .view({1, h, 1});
+  const at::Tensor offset = torch::randn({b, 1, kJoints}) * scale;
+  const at::Tensor drift = torch::randn({b, 1, kJoints}) * scale;
+  const at::Tensor picked =
+      ((tau < o.hit_shift_below) & (torch::rand({b}) < o.hit_shift_share))
+          .to(torch::kFloat)
+          .view({b, 1, 1});
+  return a + picked * (offset + drift * ramp);
+}
+
+at::Tensor Loss(torch::jit::Module& m, const Batch& batch,
+                const TrainOptions& o) {
+  const int k = std::max(1, o.noise_samples);
   const at::Tensor a = batch.actions.repeat_interleave(k, 0);
   const int64_t b = a.size(0);
   const at::Tensor tau = torch::rand({b});
   const at::Tensor eps = torch::randn_like(a);
   const at::Tensor t = tau.view({b, 1, 1});
-  const at::Tensor x = t * eps + (1 - t) * a;
+  const at::Tensor x = t * eps + (1 - t) * HitShifted(a, tau, o);
   c10::Dict<std::string, at::Tensor> cond;
   for (const auto& kv : m.get_method("features")(
                             {batch.overhead, batch.wrist, batch.state,
@@ -311,8 +341,9 @@ void ReplaceOnce(std::string& s, const std::string& from, const std::string& to)
 std::string PolicyScript(KeySource source, EncoderTerms terms) {
   std::string s = kPolicyScript;
   const std::string expr =
-      source == KeySource::kEncoderOutputs
-          ? "torch.cat([f, c], 1)"
+      source == KeySource::kEncoderOutputs ? "torch.cat([f, c], 1)"
+      : source == KeySource::kCenteredOutputs
+          ? "(torch.cat([f, c], 1) - self.key_mean) * self.key_scale"
           : "torch.cat([overhead.reshape(overhead.shape[0], -1).float() / "
             "255.0, wrist.reshape(wrist.shape[0], -1).float() / 255.0, "
             "state, words], 1)";
@@ -468,7 +499,7 @@ absl::StatusOr<TrainReport> TrainFlowPolicy(
             MakeBatch(demos, idx, vocab, config.image_size, config.horizon);
         SetLearningRate(adam, o.learning_rate, step, per_epoch * o.epochs);
         adam.zero_grad();
-        at::Tensor loss = Loss(m, batch, std::max(1, o.noise_samples));
+        at::Tensor loss = Loss(m, batch, o);
         loss.backward();
         adam.step();
         ema.Update(step++);
@@ -552,6 +583,86 @@ absl::Status SaveWithInputKeys(const std::string& trained_path,
     std::vector<std::string> vocab;
     const FlowPolicyConfig c = ConfigOf(trained, vocab);
     SaveWithKeySource(trained, c, vocab, KeySource::kEncoderInputs, out_path);
+    return absl::OkStatus();
+  } catch (const std::exception& e) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("not a demo policy (", trained_path, "): ", e.what()));
+  }
+}
+
+}  // namespace actioncache::train
+
+namespace actioncache::train {
+namespace {
+
+struct Moments {
+  at::Tensor mean, sd;
+};
+
+// Per-dimension mean and standard deviation of the key sources `m`
+// computes for every one of `samples`.
+Moments KeySourceMoments(torch::jit::Module& m,
+                         const std::vector<sim::DemoSample>& samples,
+                         const std::vector<std::string>& vocab,
+                         const FlowPolicyConfig& c) {
+  torch::NoGradGuard no_grad;
+  constexpr size_t kBatch = 256;
+  at::Tensor sum, squares;
+  for (size_t start = 0; start < samples.size(); start += kBatch) {
+    std::vector<size_t> idx;
+    for (size_t i = start; i < std::min(samples.size(), start + kBatch); ++i) {
+      idx.push_back(i);
+    }
+    const Batch b = MakeBatch(samples, idx, vocab, c.image_size, c.horizon);
+    const at::Tensor h = m.get_method("features")({b.overhead, b.wrist,
+                                                   b.state, b.words})
+                             .toGenericDict()
+                             .at("key_source")
+                             .toTensor()
+                             .to(torch::kDouble);
+    sum = sum.defined() ? sum + h.sum(0) : h.sum(0);
+    squares = squares.defined() ? squares + (h * h).sum(0) : (h * h).sum(0);
+  }
+  const double n = static_cast<double>(samples.size());
+  const at::Tensor mean = sum / n;
+  const at::Tensor var = (squares / n - mean * mean).clamp_min(0);
+  return {mean.to(torch::kFloat), var.sqrt().to(torch::kFloat)};
+}
+
+}  // namespace
+
+absl::Status SaveWithCenteredKeys(const std::string& trained_path,
+                                  const std::vector<sim::DemoSample>& samples,
+                                  bool standardize,
+                                  const std::string& out_path) {
+  if (samples.empty()) return absl::InvalidArgumentError("no samples");
+  try {
+    torch::jit::Module trained = torch::jit::load(trained_path);
+    if (trained.hasattr("key_mean")) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(trained_path, " already has centred keys"));
+    }
+    std::vector<std::string> vocab;
+    FlowPolicyConfig c = ConfigOf(trained, vocab);
+    const Moments mo = KeySourceMoments(trained, samples, vocab, c);
+    c.model_name += standardize ? "+standardized-keys" : "+centered-keys";
+    torch::jit::Module m = Build(c, vocab, KeySource::kCenteredOutputs);
+    if (m.attr("key_mean").toTensor().numel() != mo.mean.numel()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(trained_path, " keys on its encoder's inputs"));
+    }
+    torch::NoGradGuard no_grad;
+    for (const auto& p : trained.named_parameters()) {
+      m.attr(p.name).toTensor().copy_(p.value);
+    }
+    m.attr("key_mean").toTensor().copy_(mo.mean);
+    if (standardize) {
+      // A floor under the spread, so that nearly constant dimensions are
+      // not blown up into noise.
+      const double floor = 0.05 * mo.sd.mean().item<double>() + 1e-6;
+      m.attr("key_scale").toTensor().copy_(1.0 / mo.sd.clamp_min(floor));
+    }
+    m.save(out_path);
     return absl::OkStatus();
   } catch (const std::exception& e) {
     return absl::InvalidArgumentError(

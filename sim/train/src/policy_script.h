@@ -122,9 +122,10 @@ def pose(self, q: Tensor) -> Tensor:
 )";
 
 // The encoder methods with key_source made from the encoder's outputs
-// (features and condition) or from its inputs (pixels, state, words), with
-// the optional edge orientation and tip pose terms.
-enum class KeySource { kEncoderOutputs, kEncoderInputs };
+// (features and condition), from them centred and scaled per dimension
+// (buffers key_mean and key_scale), or from its inputs (pixels, state,
+// words), with the optional edge orientation and tip pose terms.
+enum class KeySource { kEncoderOutputs, kCenteredOutputs, kEncoderInputs };
 struct EncoderTerms {
   bool edge_orientation = false;
   bool tip_pose = false;

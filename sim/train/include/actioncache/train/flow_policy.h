@@ -66,6 +66,20 @@ struct TrainOptions {
   int log_every = 100;  // batches between progress lines
   double ema_decay = 0.999;  // of the saved (averaged) weights
   int noise_samples = 2;     // (tau, eps) draws per observation and step
+  // Chunks as a cache hit starts them. A hit starts its last N_hit steps
+  // from a chunk generated for another state, which differs from this
+  // state's chunk by more than the little noise left at tau = N_hit / N.
+  // With `hit_shift` above 0, a share `hit_shift_share` of the draws at
+  // tau below `hit_shift_below` noise the target chunk shifted by a
+  // random offset and a random drift over the horizon (per joint, normal,
+  // `hit_shift` rad for the arm's four lifting and turning joints,
+  // `hit_shift_roll` for the wrist roll, none for the gripper), and
+  // still learn the unshifted chunk: the head learns to bring such a
+  // chunk back to what this state's condition asks for.
+  double hit_shift = 0;
+  double hit_shift_roll = 0;
+  double hit_shift_below = 0.2;
+  double hit_shift_share = 1;
   bool save_every_epoch = false;  // also write out_path after each epoch
   // If set, training starts from this saved demo policy's weights (and
   // its vocabulary) instead of random ones: fine-tuning, e.g. on
@@ -95,6 +109,19 @@ absl::StatusOr<TrainReport> TrainFlowPolicy(
 // TrainOptions::inputs_key_out writes), without training.
 absl::Status SaveWithInputKeys(const std::string& trained_path,
                                const std::string& out_path);
+
+// Rewrites a saved demo policy whose key is made from its encoder's
+// outputs so that the key is centred on the mean key source of `samples`
+// (and, with `standardize`, scaled to unit spread per dimension). The
+// encoder's outputs are mostly rectified, so uncentred keys of any two
+// states point much the same way; centred, their cosine similarity
+// compares how the states differ from the average one. The model's name
+// changes with it ("+centered-keys", "+standardized-keys"), and with it
+// the key-space fingerprint.
+absl::Status SaveWithCenteredKeys(const std::string& trained_path,
+                                  const std::vector<sim::DemoSample>& samples,
+                                  bool standardize,
+                                  const std::string& out_path);
 
 // The encoder's edge orientation maps of one camera image, as the policy
 // computes them: 5 maps of G x G grid cells (G = (size + 3) / 4), flat,
