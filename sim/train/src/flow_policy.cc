@@ -142,17 +142,25 @@ torch::jit::Module Build(const FlowPolicyConfig& c,
   return m;
 }
 
-// The trained weights under the other key source, saved to `path`.
-void SaveWithKeySource(const torch::jit::Module& trained,
-                       const FlowPolicyConfig& c,
-                       const std::vector<std::string>& vocab,
-                       KeySource key_source, const std::string& path) {
+// A policy of `c` under `key_source` holding the trained weights.
+torch::jit::Module WithKeySource(const torch::jit::Module& trained,
+                                 const FlowPolicyConfig& c,
+                                 const std::vector<std::string>& vocab,
+                                 KeySource key_source) {
   torch::jit::Module m = Build(c, vocab, key_source);
   torch::NoGradGuard no_grad;
   for (const auto& p : trained.named_parameters()) {
     m.attr(p.name).toTensor().copy_(p.value);
   }
-  m.save(path);
+  return m;
+}
+
+// The trained weights under the other key source, saved to `path`.
+void SaveWithKeySource(const torch::jit::Module& trained,
+                       const FlowPolicyConfig& c,
+                       const std::vector<std::string>& vocab,
+                       KeySource key_source, const std::string& path) {
+  WithKeySource(trained, c, vocab, key_source).save(path);
 }
 
 // The configuration a saved demo policy was built with, from its
@@ -276,9 +284,6 @@ Batch MakeBatch(const std::vector<sim::DemoSample>& demos,
   return out;
 }
 
-// Flow-matching loss of one batch (noise at tau = 1), with `k` draws of
-// (tau, eps) per observation: the encoder runs once for all of them. The
-// head predicts the clean chunk (loss on it), its velocity follows.
 // `a` ([B, H, J]) with the rows TrainOptions::hit_shift picks (by `tau`)
 // shifted by a random offset plus a random drift over the horizon.
 at::Tensor HitShifted(const at::Tensor& a, const at::Tensor& tau,
@@ -288,8 +293,8 @@ at::Tensor HitShifted(const at::Tensor& a, const at::Tensor& tau,
   }
   const int64_t b = a.size(0), h = a.size(1);
   std::vector<float> per_joint(kJoints, static_cast<float>(o.hit_shift));
-  per_joint[4] = static_cast<float>(o.hit_shift_roll);
-  per_joint[5] = 0.0f;
+  per_joint[sim::kRoll] = static_cast<float>(o.hit_shift_roll);
+  per_joint[sim::kGripper] = 0.0f;
   const at::Tensor scale = torch::tensor(per_joint).view({1, 1, kJoints});
   const at::Tensor ramp =
       (torch::arange(h).to(torch::kFloat) / std::max<int64_t>(1, h - 1))
@@ -303,6 +308,10 @@ at::Tensor HitShifted(const at::Tensor& a, const at::Tensor& tau,
   return a + picked * (offset + drift * ramp);
 }
 
+// Flow-matching loss of one batch (noise at tau = 1), with
+// TrainOptions::noise_samples draws of (tau, eps) per observation: the
+// encoder runs once for all of them. The head predicts the clean chunk
+// (loss on it), its velocity follows.
 at::Tensor Loss(torch::jit::Module& m, const Batch& batch,
                 const TrainOptions& o) {
   const int k = std::max(1, o.noise_samples);
@@ -590,9 +599,6 @@ absl::Status SaveWithInputKeys(const std::string& trained_path,
   }
 }
 
-}  // namespace actioncache::train
-
-namespace actioncache::train {
 namespace {
 
 struct Moments {
@@ -646,15 +652,13 @@ absl::Status SaveWithCenteredKeys(const std::string& trained_path,
     FlowPolicyConfig c = ConfigOf(trained, vocab);
     const Moments mo = KeySourceMoments(trained, samples, vocab, c);
     c.model_name += standardize ? "+standardized-keys" : "+centered-keys";
-    torch::jit::Module m = Build(c, vocab, KeySource::kCenteredOutputs);
+    torch::jit::Module m =
+        WithKeySource(trained, c, vocab, KeySource::kCenteredOutputs);
     if (m.attr("key_mean").toTensor().numel() != mo.mean.numel()) {
       return absl::InvalidArgumentError(
           absl::StrCat(trained_path, " keys on its encoder's inputs"));
     }
     torch::NoGradGuard no_grad;
-    for (const auto& p : trained.named_parameters()) {
-      m.attr(p.name).toTensor().copy_(p.value);
-    }
     m.attr("key_mean").toTensor().copy_(mo.mean);
     if (standardize) {
       // A floor under the spread, so that nearly constant dimensions are
