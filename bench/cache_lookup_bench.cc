@@ -77,8 +77,9 @@ std::vector<std::vector<float>> Fill(cache::Cache& cache, const std::string& ns,
       entries.push_back({s, keys.back(), std::vector<float>(300, 0.5f)});
     }
     const std::string ep = "fill-" + std::to_string(i);
-    cache.Stage(ns, kFp, ep, std::move(entries)).IgnoreError();
-    cache.Commit(ns, ep, ep).IgnoreError();
+    cache.OpenEpisode(ns, {ep, "bench", "fill", kFp}).IgnoreError();
+    cache.Stage(ns, kFp, {ep, "bench"}, std::move(entries)).IgnoreError();
+    cache.Commit(ns, cache::CommitRequest{ep, "bench", ep}).IgnoreError();
   }
   return keys;
 }

@@ -80,8 +80,9 @@ void Fill(cache::Cache& c, const std::string& ns, const std::string& fp,
       entries.push_back(std::move(e));
     }
     const std::string ep = absl::StrCat("fill-", done);
-    c.Stage(ns, fp, ep, std::move(entries)).IgnoreError();
-    c.Commit(ns, ep, ep).IgnoreError();
+    c.OpenEpisode(ns, {ep, "bench", "fill", fp}).IgnoreError();
+    c.Stage(ns, fp, {ep, "bench"}, std::move(entries)).IgnoreError();
+    c.Commit(ns, cache::CommitRequest{ep, "bench", ep}).IgnoreError();
   }
 }
 
@@ -145,9 +146,10 @@ void Latency(engine::ModelBackend& model, int repeats) {
   e->PredictSync(Input(999, "warm")).IgnoreError();
   cache::Cache& store = external.empty() ? *local : *remote;
   Fill(store, "bench", e->fingerprint(), absl::GetFlag(FLAGS_capacity) - 1);
+  e->StartEpisode("target", "", "bench").IgnoreError();
   auto target = e->PredictSync(Input(1, "target"));
-  e->FlushStaging();
-  auto committed = store.Commit("bench", "target", "t");
+  engine::EpisodeEnd end{"target", "", "t", /*success=*/true, {0}};
+  auto committed = e->EndEpisode(end);
   if (!target.ok() || !committed.ok()) {
     std::fprintf(stderr, "setting up the hit entry failed: %s / %s\n",
                  target.status().ToString().c_str(),

@@ -16,6 +16,7 @@ add_library(ac_cache
   src/sqlite_store.cc
   src/checkpoint_codec.cc
   src/namespace_state.cc
+  src/namespace_episodes.cc
   src/namespace_decide.cc
   src/cache_impl.cc
   src/trace_writer.cc

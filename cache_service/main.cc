@@ -33,11 +33,14 @@ ABSL_FLAG(int64_t, outcome_retention_s, 86400,
           "how long episode outcomes are kept for idempotent replays");
 ABSL_FLAG(int64_t, checkpoint_interval_s, 30,
           "seconds between checkpoints of replacement-policy metadata");
-ABSL_FLAG(int32_t, io_threads, 4,
+ABSL_FLAG(int32_t, io_threads, 8,
           "worker threads for calls that wait on the store");
 ABSL_FLAG(int32_t, max_message_bytes, 16 << 20,
           "largest request or response in bytes (RESOURCE_EXHAUSTED above)");
 ABSL_FLAG(int32_t, max_batch_keys, 4096, "most keys in one LookupBatch");
+ABSL_FLAG(int64_t, stage_wait_ms, 2000,
+          "how long a Commit naming its staged steps waits for Stages still "
+          "in flight from other policy servers before answering ABORTED");
 ABSL_FLAG(int64_t, drain_grace_ms, 5000,
           "on SIGTERM, how long in-flight calls may take before cancellation; "
           "idle client connections are closed at this deadline too");
@@ -106,6 +109,8 @@ int Serve() {
   actioncache::rpc::BlockShutdownSignals();
   actioncache::cache_grpc::CacheServiceOptions service_options;
   service_options.io_threads = absl::GetFlag(FLAGS_io_threads);
+  service_options.stage_wait =
+      absl::Milliseconds(absl::GetFlag(FLAGS_stage_wait_ms));
   service_options.max_batch_keys = absl::GetFlag(FLAGS_max_batch_keys);
   actioncache::cache_grpc::CacheServiceImpl service(service_options);
 

@@ -21,6 +21,9 @@ ABSL_FLAG(std::string, policy_target, "127.0.0.1:50051",
 ABSL_FLAG(uint64_t, seed, 1,
           "predict, lookup, stage: seed of the synthetic inputs");
 ABSL_FLAG(int64_t, timeout_ms, 5000, "deadline of each call");
+ABSL_FLAG(std::string, robot, "",
+          "episode-open, stage, commit, abort, predict: the robot the "
+          "episode is for");
 ABSL_FLAG(int64_t, wait_ms, 10000, "health: how long to wait for SERVING");
 ABSL_FLAG(std::string, fingerprint, "", "ns-create: key-space fingerprint");
 ABSL_FLAG(int32_t, key_dim, 500, "ns-create: key dimension d");
@@ -113,7 +116,8 @@ absl::Status Run(const std::string& verb, std::vector<std::string> args) {
     po.predict_timeout = o.timeout;
     client::PolicyClient policy(po);
     return client::RunPolicyCommand(verb, args, policy,
-                                    absl::GetFlag(FLAGS_seed), std::cout);
+                                    absl::GetFlag(FLAGS_seed),
+                                    absl::GetFlag(FLAGS_robot), std::cout);
   }
   if (verb == "health") {
     return client::WaitForServing(client::MakeChannel(o.channel),
@@ -129,6 +133,7 @@ absl::Status Run(const std::string& verb, std::vector<std::string> args) {
   ctx.args = std::move(args);
   ctx.out = &std::cout;
   ctx.seed = absl::GetFlag(FLAGS_seed);
+  ctx.robot_id = absl::GetFlag(FLAGS_robot);
   if (absl::Status s = FillContext(ctx); !s.ok()) return s;
   return client::RunCacheCommand(verb, ctx);
 }

@@ -52,8 +52,13 @@ echo "   its chunks are committed and episode 2 hits, running 1 of 10 steps"
 for ep in 1 2; do
   echo "-- episode $ep"
   "$CLI" $P start-episode "demo-$ep" arm-1 demo >/dev/null
-  for step in 0 1 2; do "$CLI" $P --seed=$step predict "demo-$ep" $step; done
-  "$CLI" $P end-episode "demo-$ep" arm-1 success
+  staged=()  # the steps whose answer said "staged": exactly these commit
+  for step in 0 1 2; do
+    out=$("$CLI" $P --robot=arm-1 --seed=$step predict "demo-$ep" $step)
+    echo "$out"
+    case "$out" in *staged*) staged+=("$step") ;; esac
+  done
+  "$CLI" $P end-episode "demo-$ep" arm-1 success "$(IFS=,; echo "${staged[*]}")"
 done
 kill -TERM "$PPID_" && wait "$PPID_"
 stop_service

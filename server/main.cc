@@ -53,8 +53,9 @@ ABSL_FLAG(int32_t, max_batch, 32, "largest Predict batch");
 ABSL_FLAG(int64_t, max_queue_delay_us, 2000,
           "how long the first request of a batch waits for others");
 ABSL_FLAG(int32_t, max_queue, 1024, "queued Predicts before RESOURCE_EXHAUSTED");
-ABSL_FLAG(bool, adopt_episodes, false,
-          "serve episodes started on another replica (non-sticky balancing)");
+ABSL_FLAG(int64_t, stage_wait_ms, 2000,
+          "--cache=embedded: how long EndEpisode(SUCCESS) waits for staged "
+          "steps still in flight (a cache_service has its own flag)");
 ABSL_FLAG(int32_t, max_message_bytes, 16 << 20, "largest request or response");
 ABSL_FLAG(int64_t, drain_grace_ms, 5000,
           "on SIGTERM, how long in-flight calls may take before cancellation");
@@ -78,6 +79,7 @@ absl::StatusOr<engine::EngineOptions> EngineOptionsFromFlags() {
   o.projection_seed = absl::GetFlag(FLAGS_projection_seed);
   o.default_t_hit = static_cast<float>(absl::GetFlag(FLAGS_t_hit));
   o.default_n_hit = absl::GetFlag(FLAGS_n_hit);
+  o.stage_wait = absl::Milliseconds(absl::GetFlag(FLAGS_stage_wait_ms));
   o.n_hit_levels.clear();
   for (absl::string_view part :
        absl::StrSplit(absl::GetFlag(FLAGS_n_hit_levels), ',')) {
@@ -121,11 +123,9 @@ absl::StatusOr<CacheHandle> OpenCache() {
   return h;
 }
 
-void Maintain(actioncache::policy_grpc::PolicyServiceImpl* service,
-              cache::LocalCache* local, absl::Notification* stop) {
+void Maintain(cache::LocalCache* local, absl::Notification* stop) {
   int tick = 0;
   while (!stop->WaitForNotificationWithTimeout(absl::Seconds(1))) {
-    service->episodes().ExpireIdle();
     if (!local) continue;
     local->ExpirePending().IgnoreError();
     if (++tick % 30 == 0) local->Checkpoint().IgnoreError();
@@ -158,10 +158,9 @@ int Serve() {
     spdlog::critical("{}", eng.status().ToString());
     return 1;
   }
-  actioncache::policy_grpc::PolicyServiceOptions service_options;
-  service_options.adopt_unknown_episodes = absl::GetFlag(FLAGS_adopt_episodes);
   actioncache::policy_grpc::PolicyServiceImpl service(
-      service_options, eng->get(), cache->get(), info);
+      actioncache::policy_grpc::PolicyServiceOptions{}, eng->get(),
+      cache->get() != nullptr, info);
   actioncache::rpc::ServerOptions server_options;
   server_options.listen = absl::GetFlag(FLAGS_listen);
   server_options.port_file = absl::GetFlag(FLAGS_port_file);
@@ -178,7 +177,7 @@ int Serve() {
   spdlog::info("serving on port {}, key space {}", (*runner)->port(),
                (*eng)->fingerprint());
   absl::Notification stop;
-  std::thread maintenance(Maintain, &service, cache->local.get(), &stop);
+  std::thread maintenance(Maintain, cache->local.get(), &stop);
   const int sig = actioncache::rpc::WaitForShutdownSignal();
   spdlog::info("signal {}: draining", sig);
   (*runner)->Drain();

@@ -112,30 +112,37 @@ class LocalCacheImpl final : public LocalCache {
     return state->Lookup(fingerprint, keys, options);
   }
 
+  absl::StatusOr<EpisodeInfo> OpenEpisode(absl::string_view ns,
+                                          const EpisodeStart& start) override {
+    ASSIGN_OR_RETURN(Ptr state, Find(ns));
+    return state->Open(start);
+  }
+
   absl::StatusOr<int64_t> Stage(absl::string_view ns,
                                 absl::string_view fingerprint,
-                                absl::string_view episode_id,
+                                const EpisodeRef& episode,
                                 std::vector<StagedEntry> entries) override {
     ASSIGN_OR_RETURN(Ptr state, Find(ns));
-    return state->Stage(fingerprint, episode_id, std::move(entries));
+    return state->Stage(fingerprint, episode, std::move(entries));
   }
 
   absl::StatusOr<CommitResult> Commit(absl::string_view ns,
-                                      absl::string_view episode_id,
-                                      absl::string_view request_id) override {
-    RETURN_IF_ERROR(ValidateId("episode_id", episode_id));
-    RETURN_IF_ERROR(ValidateOptionalId("request_id", request_id));
+                                      const CommitRequest& request) override {
+    RETURN_IF_ERROR(ValidateId("episode_id", request.episode_id));
+    RETURN_IF_ERROR(ValidateOptionalId("robot_id", request.robot_id));
+    RETURN_IF_ERROR(ValidateOptionalId("request_id", request.request_id));
     ASSIGN_OR_RETURN(Ptr state, Find(ns));
-    return state->Commit(episode_id, request_id);
+    return state->Commit(request);
   }
 
   absl::StatusOr<AbortResult> Abort(absl::string_view ns,
-                                    absl::string_view episode_id,
+                                    const EpisodeRef& episode,
                                     absl::string_view request_id) override {
-    RETURN_IF_ERROR(ValidateId("episode_id", episode_id));
+    RETURN_IF_ERROR(ValidateId("episode_id", episode.episode_id));
+    RETURN_IF_ERROR(ValidateOptionalId("robot_id", episode.robot_id));
     RETURN_IF_ERROR(ValidateOptionalId("request_id", request_id));
     ASSIGN_OR_RETURN(Ptr state, Find(ns));
-    return state->Abort(episode_id, request_id);
+    return state->Abort(episode, request_id);
   }
 
   absl::StatusOr<EpisodeInfo> GetEpisode(

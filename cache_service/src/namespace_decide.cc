@@ -6,6 +6,7 @@
 //   3. only then apply it in memory. If the store fails, the entries go
 //      back to pending and memory is unchanged, so the caller may retry.
 #include <algorithm>
+#include <set>
 
 #include "absl/strings/str_cat.h"
 #include "actioncache/common/status_macros.h"
@@ -35,24 +36,54 @@ EpisodeRecord MakeRecord(absl::string_view episode_id, EpisodeState state,
   return r;
 }
 
+void SetOwner(const std::string& robot_id, const std::string& task,
+              const EpisodeCounts& counts, EpisodeRecord& r) {
+  r.robot_id = robot_id;
+  r.task = task;
+  r.counts = counts;
+}
+
 }  // namespace
 
 absl::StatusOr<NamespaceState::Taken> NamespaceState::TakePending(
-    absl::string_view episode_id) {
+    const EpisodeRef& episode,
+    const std::optional<std::vector<int64_t>>& expected) {
   absl::MutexLock lock(&pending_mu_);
   Taken taken;
-  if (auto it = outcomes_.find(episode_id); it != outcomes_.end()) {
+  if (auto it = outcomes_.find(episode.episode_id); it != outcomes_.end()) {
+    // Outcomes recovered after a restart have no owner to check; a replay
+    // changes nothing, so it is answered.
+    if (!it->second.robot_id.empty() &&
+        it->second.robot_id != episode.robot_id) {
+      return absl::PermissionDeniedError(absl::StrCat(
+          "episode '", episode.episode_id, "' belongs to another robot"));
+    }
     taken.prior = it->second;
     return taken;
   }
-  auto it = pending_.find(episode_id);
-  if (it == pending_.end()) {
-    return absl::NotFoundError(absl::StrCat(
-        "episode '", episode_id, "' has nothing staged in namespace '", name_,
-        "'"));
+  ASSIGN_OR_RETURN(Pending * p, FindOwned(episode));
+  if (expected) {
+    std::vector<int64_t> missing;
+    for (int64_t step : *expected) {
+      if (!p->by_step.count(step) != 0) missing.push_back(step);
+    }
+    if (!missing.empty()) {
+      return absl::AbortedError(absl::StrCat(
+          "not committed: ", missing.size(), " of ", expected->size(),
+          " staged steps never reached the cache (first: step ", missing[0],
+          "); the episode is still open: retry with the same request_id, "
+          "or abort it"));
+    }
+    std::set<int64_t> wanted(expected->begin(), expected->end());
+    for (int64_t step : wanted) taken.entries.push_back(p->by_step[step]);
+  } else {
+    for (auto& [step, e] : p->by_step) taken.entries.push_back(e);
   }
-  it->second.deciding = true;
-  for (auto& [step, e] : it->second.by_step) taken.entries.push_back(e);
+  p->deciding = true;
+  taken.pending = static_cast<int64_t>(p->by_step.size());
+  taken.robot_id = p->robot_id;
+  taken.task = p->task;
+  taken.counts = p->Counts();
   return taken;
 }
 
@@ -101,16 +132,19 @@ void NamespaceState::ApplyCommitted(const std::vector<StoredEntry>& added,
 }
 
 absl::StatusOr<CommitResult> NamespaceState::Commit(
-    absl::string_view episode_id, absl::string_view request_id) {
+    const CommitRequest& request) {
+  AwaitSteps(request);
   absl::MutexLock lock(&decide_mu_);
-  ASSIGN_OR_RETURN(Taken taken, TakePending(episode_id));
+  const EpisodeRef ref{request.episode_id, request.robot_id};
+  ASSIGN_OR_RETURN(Taken taken, TakePending(ref, request.expected_steps));
   if (taken.prior) {
     if (taken.prior->state != EpisodeState::kCommitted) {
       return absl::FailedPreconditionError(
-          absl::StrCat("episode '", episode_id, "' was ",
+          absl::StrCat("episode '", request.episode_id, "' was ",
                        StateName(taken.prior->state), "; it cannot commit"));
     }
-    return CommitResult{taken.prior->entry_ids, taken.prior->evicted, true};
+    return CommitResult{taken.prior->entry_ids, taken.prior->evicted, true,
+                        taken.prior->discarded, taken.prior->counts};
   }
   Settings settings;
   {
@@ -119,14 +153,17 @@ absl::StatusOr<CommitResult> NamespaceState::Commit(
   }
   if (settings.read_only ||
       static_cast<int64_t>(taken.entries.size()) > settings.capacity) {
-    ReturnPending(episode_id);
+    ReturnPending(request.episode_id);
     return absl::FailedPreconditionError(
         settings.read_only ? "namespace is read-only"
                            : "episode has more entries than the capacity");
   }
   std::vector<StoredEntry> added;
-  EpisodeRecord record = MakeRecord(episode_id, EpisodeState::kCommitted,
-                                    request_id, env_.clock->Now());
+  EpisodeRecord record =
+      MakeRecord(request.episode_id, EpisodeState::kCommitted,
+                 request.request_id, env_.clock->Now());
+  SetOwner(taken.robot_id, taken.task, taken.counts, record);
+  record.discarded = taken.pending - static_cast<int64_t>(taken.entries.size());
   for (StagedEntry& e : taken.entries) {
     const EntryId id = counters_.next_entry_id + added.size();
     record.entry_ids.push_back(id);
@@ -142,7 +179,7 @@ absl::StatusOr<CommitResult> NamespaceState::Commit(
       !s.ok()) {
     absl::MutexLock policy_lock(&policy_mu_);
     for (const PolicyRecord& v : victims) policy_->Restore(v);
-    ReturnPending(episode_id);
+    ReturnPending(request.episode_id);
     return s;
   }
   ApplyCommitted(added, victims);
@@ -150,51 +187,54 @@ absl::StatusOr<CommitResult> NamespaceState::Commit(
   counters_.commits += 1;
   counters_.committed_entries_total += added.size();
   counters_.evictions += victims.size();
-  FinishEpisode(record, added.size());
-  return CommitResult{record.entry_ids, record.evicted, false};
+  FinishEpisode(record, taken.pending);
+  return CommitResult{record.entry_ids, record.evicted, false,
+                      record.discarded, record.counts};
 }
 
 absl::StatusOr<AbortResult> NamespaceState::Abort(
-    absl::string_view episode_id, absl::string_view request_id) {
+    const EpisodeRef& episode, absl::string_view request_id) {
   absl::MutexLock lock(&decide_mu_);
-  ASSIGN_OR_RETURN(Taken taken, TakePending(episode_id));
+  ASSIGN_OR_RETURN(Taken taken, TakePending(episode, std::nullopt));
   if (taken.prior) {
     if (taken.prior->state == EpisodeState::kCommitted) {
       return absl::FailedPreconditionError(absl::StrCat(
-          "episode '", episode_id, "' was committed; it cannot abort"));
+          "episode '", episode.episode_id, "' was committed; it cannot abort"));
     }
-    return AbortResult{0, true};
+    return AbortResult{0, true, taken.prior->counts};
   }
-  EpisodeRecord record = MakeRecord(episode_id, EpisodeState::kAborted,
+  EpisodeRecord record = MakeRecord(episode.episode_id, EpisodeState::kAborted,
                                     request_id, env_.clock->Now());
-  record.discarded = taken.entries.size();
+  SetOwner(taken.robot_id, taken.task, taken.counts, record);
+  record.discarded = taken.pending;
   if (absl::Status s = env_.store->RecordOutcome(name_, record); !s.ok()) {
-    ReturnPending(episode_id);
+    ReturnPending(episode.episode_id);
     return s;
   }
   counters_.aborts += 1;
   FinishEpisode(record, record.discarded);
-  return AbortResult{record.discarded, false};
+  return AbortResult{record.discarded, false, record.counts};
 }
 
 absl::StatusOr<int64_t> NamespaceState::ExpirePending() {
   absl::MutexLock lock(&decide_mu_);
   const absl::Time now = env_.clock->Now();
-  std::vector<std::pair<std::string, int64_t>> stale;
+  std::vector<EpisodeRecord> stale;
   {
     absl::MutexLock pending_lock(&pending_mu_);
     for (const auto& [id, p] : pending_) {
       if (!p.deciding && now - p.last_touch >= PendingTtl()) {
-        stale.emplace_back(id, p.by_step.size());
+        EpisodeRecord& r = stale.emplace_back(
+            MakeRecord(id, EpisodeState::kExpired, "", now));
+        SetOwner(p.robot_id, p.task, p.Counts(), r);
+        r.discarded = static_cast<int64_t>(p.by_step.size());
       }
     }
   }
-  for (const auto& [id, n] : stale) {
-    EpisodeRecord record = MakeRecord(id, EpisodeState::kExpired, "", now);
-    record.discarded = n;
+  for (const EpisodeRecord& record : stale) {
     RETURN_IF_ERROR(env_.store->RecordOutcome(name_, record));
     counters_.expired += 1;
-    FinishEpisode(record, n);
+    FinishEpisode(record, record.discarded);
   }
   return static_cast<int64_t>(stale.size());
 }

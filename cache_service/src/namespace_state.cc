@@ -1,5 +1,6 @@
-// NamespaceState: construction, settings, lookups, staging and stats.
-// Decisions (Commit, Abort, expiry, recovery) are in namespace_decide.cc.
+// NamespaceState: construction, settings, lookups and stats. Episodes
+// (open, stage, counts) are in namespace_episodes.cc; decisions (Commit,
+// Abort, expiry, recovery) in namespace_decide.cc.
 #include "namespace_state.h"
 
 #include <algorithm>
@@ -100,6 +101,10 @@ absl::StatusOr<std::vector<LookupResult>> NamespaceState::Lookup(
   }
   const size_t d = binding_.key_dim;
   const size_t n = keys.size() / d;
+  if (!options.steps.empty() && options.steps.size() != n) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "lookup has ", n, " keys but ", options.steps.size(), " steps"));
+  }
   std::vector<float> queries(keys.begin(), keys.end());
   for (size_t i = 0; i < n; ++i) NormalizeL2(&queries[i * d], d);
 
@@ -132,6 +137,7 @@ absl::StatusOr<std::vector<LookupResult>> NamespaceState::Lookup(
   }
   RecordLookups(results, !options.read_only && !options.prefill &&
                              !settings.read_only);
+  if (!options.steps.empty()) RecordSteps(options.steps, results);
   return results;
 }
 
@@ -161,89 +167,6 @@ absl::Status NamespaceState::ValidateEntry(const StagedEntry& e) const {
                      e.value.size()));
   }
   return ValidateFinite("value", e.value.data(), e.value.size());
-}
-
-absl::StatusOr<int64_t> NamespaceState::Stage(
-    absl::string_view fingerprint, absl::string_view episode_id,
-    std::vector<StagedEntry> entries) {
-  RETURN_IF_ERROR(CheckFingerprint(fingerprint));
-  RETURN_IF_ERROR(ValidateId("episode_id", episode_id));
-  if (entries.empty()) {
-    return absl::InvalidArgumentError("stage needs at least one entry");
-  }
-  {
-    absl::MutexLock lock(&policy_mu_);
-    if (settings_.read_only) {
-      return absl::FailedPreconditionError(
-          absl::StrCat("namespace '", name_, "' is read-only"));
-    }
-  }
-  for (StagedEntry& e : entries) {
-    RETURN_IF_ERROR(ValidateEntry(e));
-    NormalizeL2(e.key.data(), e.key.size());
-  }
-  int64_t pending_after = 0;
-  RETURN_IF_ERROR(AddToPending(episode_id, entries, &pending_after));
-  return pending_after;
-}
-
-absl::Status NamespaceState::AddToPending(absl::string_view episode_id,
-                                          std::vector<StagedEntry>& entries,
-                                          int64_t* pending_after) {
-  const int64_t max_entries = MaxEpisodeEntries();
-  absl::MutexLock lock(&pending_mu_);
-  if (auto it = outcomes_.find(episode_id); it != outcomes_.end()) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        "episode '", episode_id, "' has already ended; nothing more can be "
-        "staged"));
-  }
-  Pending& p = pending_[episode_id];
-  if (p.deciding) {
-    return absl::FailedPreconditionError(
-        absl::StrCat("episode '", episode_id, "' is being committed"));
-  }
-  int64_t added = 0;
-  for (const StagedEntry& e : entries) added += p.by_step.count(e.step) == 0;
-  if (static_cast<int64_t>(p.by_step.size()) + added > max_entries) {
-    if (p.by_step.empty()) pending_.erase(std::string(episode_id));
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "episode would exceed ", max_entries, " pending entries"));
-  }
-  if (env_.budget->used.fetch_add(added) + added > env_.budget->limit) {
-    env_.budget->used -= added;
-    if (p.by_step.empty()) pending_.erase(std::string(episode_id));
-    return absl::ResourceExhaustedError(
-        "the service holds too many pending entries; commit or abort "
-        "episodes first");
-  }
-  for (StagedEntry& e : entries) p.by_step[e.step] = std::move(e);
-  p.last_touch = env_.clock->Now();
-  pending_entries_ += added;
-  *pending_after = static_cast<int64_t>(p.by_step.size());
-  return absl::OkStatus();
-}
-
-absl::StatusOr<EpisodeInfo> NamespaceState::GetEpisode(
-    absl::string_view episode_id) {
-  absl::MutexLock lock(&pending_mu_);
-  EpisodeInfo info;
-  info.episode_id = std::string(episode_id);
-  if (auto it = outcomes_.find(episode_id); it != outcomes_.end()) {
-    info.state = it->second.state;
-    info.entries = it->second.state == EpisodeState::kCommitted
-                       ? it->second.entry_ids.size()
-                       : it->second.discarded;
-    info.request_id = it->second.request_id;
-    return info;
-  }
-  if (auto it = pending_.find(episode_id); it != pending_.end()) {
-    info.state = EpisodeState::kPending;
-    info.entries = it->second.by_step.size();
-    return info;
-  }
-  return absl::NotFoundError(absl::StrCat("episode '", episode_id,
-                                          "' is unknown in namespace '",
-                                          name_, "'"));
 }
 
 NamespaceStats NamespaceState::Stats() {

@@ -1,5 +1,6 @@
 // One namespace's live state: the index of committed entries, the
-// replacement policy, pending buffers and remembered episode outcomes.
+// replacement policy, open episodes (owner, pending buffer, step and hit
+// counts) and remembered episode outcomes.
 //
 // Thread-safety: all methods are safe to call concurrently. Locks, always
 // taken in this order (never the reverse):
@@ -68,12 +69,13 @@ class NamespaceState {
   absl::StatusOr<std::vector<LookupResult>> Lookup(
       absl::string_view fingerprint, absl::Span<const float> keys,
       const LookupOptions& options);
+  // Episodes (namespace_episodes.cc).
+  absl::StatusOr<EpisodeInfo> Open(const EpisodeStart& start);
   absl::StatusOr<int64_t> Stage(absl::string_view fingerprint,
-                                absl::string_view episode_id,
+                                const EpisodeRef& episode,
                                 std::vector<StagedEntry> entries);
-  absl::StatusOr<CommitResult> Commit(absl::string_view episode_id,
-                                      absl::string_view request_id);
-  absl::StatusOr<AbortResult> Abort(absl::string_view episode_id,
+  absl::StatusOr<CommitResult> Commit(const CommitRequest& request);
+  absl::StatusOr<AbortResult> Abort(const EpisodeRef& episode,
                                     absl::string_view request_id);
   absl::StatusOr<EpisodeInfo> GetEpisode(absl::string_view episode_id);
   NamespaceStats Stats();
@@ -84,10 +86,15 @@ class NamespaceState {
   std::string CheckpointBlob();
 
  private:
+  // An open episode: registered by Open, closed by a decision.
   struct Pending {
+    std::string robot_id;  // the owner
+    std::string task;
     std::map<int64_t, StagedEntry> by_step;  // keys already normalised
+    absl::flat_hash_map<int64_t, bool> looked_up;  // step -> hit
     absl::Time last_touch;
     bool deciding = false;  // a Commit/Abort/expiry is writing its outcome
+    EpisodeCounts Counts() const;
   };
   struct Settings {
     float default_t_hit;
@@ -106,10 +113,20 @@ class NamespaceState {
   absl::Status CheckFingerprint(absl::string_view fingerprint) const;
   absl::Status ValidateKeys(absl::Span<const float> keys) const;
   absl::Status ValidateEntry(const StagedEntry& e) const;
-  absl::Status AddToPending(absl::string_view episode_id,
+  absl::Status AddToPending(const EpisodeRef& episode,
                             std::vector<StagedEntry>& entries,
                             int64_t* pending_after);
   void RecordLookups(const std::vector<LookupResult>& results, bool touch);
+  // Counts tagged lookups in their episodes' steps and hits.
+  // Sets each result's episode_open.
+  void RecordSteps(const std::vector<EpisodeStep>& steps,
+                   std::vector<LookupResult>& results);
+  // Waits up to `wait` until every expected step of the episode is pending
+  // (or the episode is gone or decided).
+  void AwaitSteps(const CommitRequest& request);
+  // The open episode `episode` names, checked against its owner.
+  absl::StatusOr<Pending*> FindOwned(const EpisodeRef& episode)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(pending_mu_);
   absl::Duration PendingTtl() const;
   int64_t MaxEpisodeEntries() const;
 
@@ -118,9 +135,16 @@ class NamespaceState {
   // pending entries (moved out and marked `deciding`).
   struct Taken {
     std::optional<EpisodeRecord> prior;
-    std::vector<StagedEntry> entries;
+    std::vector<StagedEntry> entries;  // those the decision applies to
+    int64_t pending = 0;               // all pending entries it releases
+    std::string robot_id, task;
+    EpisodeCounts counts;
   };
-  absl::StatusOr<Taken> TakePending(absl::string_view episode_id)
+  // `expected` (Commit with expected steps): only those entries, ABORTED
+  // if any is not pending.
+  absl::StatusOr<Taken> TakePending(
+      const EpisodeRef& episode,
+      const std::optional<std::vector<int64_t>>& expected)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(decide_mu_);
   // Undoes TakePending after a failed write: the episode stays pending.
   void ReturnPending(absl::string_view episode_id)

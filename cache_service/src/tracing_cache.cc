@@ -4,6 +4,8 @@
 
 #include <atomic>
 #include <map>
+#include <optional>
+#include <set>
 #include <utility>
 
 #include "absl/container/flat_hash_map.h"
@@ -71,28 +73,33 @@ class TracingCache final : public LocalCache {
     return r;
   }
 
+  absl::StatusOr<EpisodeInfo> OpenEpisode(absl::string_view ns,
+                                          const EpisodeStart& start) override {
+    return inner_->OpenEpisode(ns, start);
+  }
+
   absl::StatusOr<int64_t> Stage(absl::string_view ns,
                                 absl::string_view fingerprint,
-                                absl::string_view episode_id,
+                                const EpisodeRef& episode,
                                 std::vector<StagedEntry> entries) override {
     StagedKeys keys;
     for (const StagedEntry& e : entries) keys[e.step] = e.key;
     absl::StatusOr<int64_t> r =
-        inner_->Stage(ns, fingerprint, episode_id, std::move(entries));
-    if (r.ok()) Remember(ns, episode_id, std::move(keys));
+        inner_->Stage(ns, fingerprint, episode, std::move(entries));
+    if (r.ok()) Remember(ns, episode.episode_id, std::move(keys));
     return r;
   }
 
   absl::StatusOr<CommitResult> Commit(absl::string_view ns,
-                                      absl::string_view episode_id,
-                                      absl::string_view request_id) override {
-    absl::StatusOr<CommitResult> r =
-        inner_->Commit(ns, episode_id, request_id);
+                                      const CommitRequest& request) override {
+    const std::string& episode_id = request.episode_id;
+    absl::StatusOr<CommitResult> r = inner_->Commit(ns, request);
     if (!r.ok()) {
       ForgetIfSettled(ns, episode_id);
       return r;
     }
-    std::vector<std::vector<float>> keys = Take(ns, episode_id);
+    std::vector<std::vector<float>> keys =
+        Take(ns, episode_id, request.expected_steps);
     if (r->replayed) return r;
     if (keys.size() != r->entry_ids.size()) {
       spdlog::warn("trace: commit of {}/{} made {} entries visible, {} keys "
@@ -105,9 +112,10 @@ class TracingCache final : public LocalCache {
   }
 
   absl::StatusOr<AbortResult> Abort(absl::string_view ns,
-                                    absl::string_view episode_id,
+                                    const EpisodeRef& episode,
                                     absl::string_view request_id) override {
-    absl::StatusOr<AbortResult> r = inner_->Abort(ns, episode_id, request_id);
+    const std::string& episode_id = episode.episode_id;
+    absl::StatusOr<AbortResult> r = inner_->Abort(ns, episode, request_id);
     if (!r.ok()) {
       ForgetIfSettled(ns, episode_id);
       return r;
@@ -154,8 +162,11 @@ class TracingCache final : public LocalCache {
     for (auto& [step, key] : keys) staged[step] = std::move(key);
   }
 
-  std::vector<std::vector<float>> Take(absl::string_view ns,
-                                       absl::string_view episode_id) {
+  // The keys of `only`'s steps (every staged step when unset), in step
+  // order; forgets the episode.
+  std::vector<std::vector<float>> Take(
+      absl::string_view ns, absl::string_view episode_id,
+      const std::optional<std::vector<int64_t>>& only = std::nullopt) {
     StagedKeys staged;
     {
       absl::MutexLock lock(&mu_);
@@ -166,7 +177,12 @@ class TracingCache final : public LocalCache {
     }
     std::vector<std::vector<float>> keys;
     keys.reserve(staged.size());
-    for (auto& [step, key] : staged) keys.push_back(std::move(key));
+    const std::set<int64_t> wanted =
+        only ? std::set<int64_t>(only->begin(), only->end())
+             : std::set<int64_t>();
+    for (auto& [step, key] : staged) {
+      if (!only || wanted.count(step) != 0) keys.push_back(std::move(key));
+    }
     return keys;
   }
 

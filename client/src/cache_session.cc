@@ -65,9 +65,15 @@ absl::Status RunEpisode(cache::Cache& cache, const SessionOptions& o,
   const auto& task = w.prototypes[e % o.tasks];
   const auto& layout = w.layouts[e % o.tasks][rng.Uniform(o.layouts)];
   const double sigma = o.noise / std::sqrt(o.key_dim);
+  const std::string robot = absl::StrCat("session-robot-", e % 4);
+  RETURN_IF_ERROR(
+      cache.OpenEpisode(o.ns, {id, robot, absl::StrCat("task-", e % o.tasks),
+                               kFingerprint})
+          .status());
   cache::LookupOptions lookup;
   lookup.t_hit = o.t_hit;
   for (int s = 0; s < o.steps; ++s) {
+    lookup.steps = {{id, robot, s}};
     std::vector<float> key = RandomVector(rng, o.key_dim, sigma);
     for (int j = 0; j < o.key_dim; ++j) key[j] += task[s][j] + layout[j];
     const absl::Time start = absl::Now();
@@ -81,21 +87,20 @@ absl::Status RunEpisode(cache::Cache& cache, const SessionOptions& o,
     }
     cache::StagedEntry entry{s, std::move(key),
                              RandomVector(rng, kHorizon * kActionDim, 1.0)};
-    RETURN_IF_ERROR(cache.Stage(o.ns, kFingerprint, id, {entry}).status());
+    RETURN_IF_ERROR(
+        cache.Stage(o.ns, kFingerprint, {id, robot}, {entry}).status());
     ++t.staged;
   }
   const bool success = (rng.Next() >> 11) * 0x1.0p-53 < o.success_rate;
-  if (t.staged == 0) return absl::OkStatus();
   if (success) {
-    absl::StatusOr<cache::CommitResult> c = cache.Commit(o.ns, id, id);
+    absl::StatusOr<cache::CommitResult> c =
+        cache.Commit(o.ns, cache::CommitRequest{id, robot, id});
     if (c.ok()) ++t.commits;
-    return c.status().code() == absl::StatusCode::kNotFound ? absl::OkStatus()
-                                                            : c.status();
+    return c.status();
   }
-  absl::StatusOr<cache::AbortResult> a = cache.Abort(o.ns, id, id);
+  absl::StatusOr<cache::AbortResult> a = cache.Abort(o.ns, {id, robot}, id);
   if (a.ok()) ++t.aborts;
-  return a.status().code() == absl::StatusCode::kNotFound ? absl::OkStatus()
-                                                          : a.status();
+  return a.status();
 }
 
 absl::Status EnsureNamespace(cache::Cache& cache, const SessionOptions& o) {
@@ -117,15 +122,28 @@ absl::Status CheckSemantics(cache::Cache& cache, const SessionOptions& o,
                        RandomVector(rng, kHorizon * kActionDim, 1.0)};
   const std::string ok_id = absl::StrCat("check-commit-", o.seed);
   const std::string bad_id = absl::StrCat("check-abort-", o.seed);
-  RETURN_IF_ERROR(cache.Stage(o.ns, kFingerprint, ok_id, {e}).status());
-  ASSIGN_OR_RETURN(cache::CommitResult first, cache.Commit(o.ns, ok_id, "r1"));
-  ASSIGN_OR_RETURN(cache::CommitResult again, cache.Commit(o.ns, ok_id, "r1"));
+  const std::string robot = "check-robot";
+  for (const std::string& id : {ok_id, bad_id}) {
+    RETURN_IF_ERROR(
+        cache.OpenEpisode(o.ns, {id, robot, "check", kFingerprint}).status());
+  }
+  RETURN_IF_ERROR(cache.Stage(o.ns, kFingerprint, {ok_id, robot}, {e}).status());
+  const absl::Status other_robot =
+      cache.Commit(o.ns, cache::CommitRequest{ok_id, "another-robot", "r0"})
+          .status();
+  const cache::CommitRequest commit{ok_id, robot, "r1"};
+  ASSIGN_OR_RETURN(cache::CommitResult first, cache.Commit(o.ns, commit));
+  ASSIGN_OR_RETURN(cache::CommitResult again, cache.Commit(o.ns, commit));
   e.step = 1;
-  RETURN_IF_ERROR(cache.Stage(o.ns, kFingerprint, bad_id, {e}).status());
-  RETURN_IF_ERROR(cache.Abort(o.ns, bad_id, "r2").status());
-  const absl::Status after_abort = cache.Commit(o.ns, bad_id, "r3").status();
+  RETURN_IF_ERROR(
+      cache.Stage(o.ns, kFingerprint, {bad_id, robot}, {e}).status());
+  RETURN_IF_ERROR(cache.Abort(o.ns, {bad_id, robot}, "r2").status());
+  const absl::Status after_abort =
+      cache.Commit(o.ns, cache::CommitRequest{bad_id, robot, "r3"}).status();
   out << absl::StrFormat(
-      "\nrepeated Commit: replayed=%s, same ids=%s; Commit after Abort: %s\n",
+      "\nCommit by another robot: %s; repeated Commit: replayed=%s, same "
+      "ids=%s; Commit after Abort: %s\n",
+      absl::StatusCodeToString(other_robot.code()),
       again.replayed ? "yes" : "no",
       again.entry_ids == first.entry_ids ? "yes" : "no",
       absl::StatusCodeToString(after_abort.code()));

@@ -90,8 +90,20 @@ absl::Status StageCommand(CliContext& c) {
                        RandomFloats(c.seed + 1, info.config.ValueSize())};
   ASSIGN_OR_RETURN(int64_t pending,
                    c.cache->Stage(c.args[0], info.config.key_space_fingerprint,
-                                  c.args[1], {std::move(e)}));
+                                  {c.args[1], c.robot_id}, {std::move(e)}));
   *c.out << c.args[1] << ": " << pending << " entries pending\n";
+  return absl::OkStatus();
+}
+
+absl::Status EpisodeOpenCommand(CliContext& c) {
+  RETURN_IF_ERROR(
+      NeedArgs(c, 2, "episode-open NAME EPISODE_ID [TASK] [--robot=ID]"));
+  ASSIGN_OR_RETURN(cache::NamespaceInfo info, c.cache->GetNamespace(c.args[0]));
+  const cache::EpisodeStart start{c.args[1], c.robot_id,
+                                  c.args.size() > 2 ? c.args[2] : "",
+                                  info.config.key_space_fingerprint};
+  ASSIGN_OR_RETURN(cache::EpisodeInfo e, c.cache->OpenEpisode(c.args[0], start));
+  *c.out << e.episode_id << ": open for robot '" << e.robot_id << "'\n";
   return absl::OkStatus();
 }
 
@@ -138,26 +150,30 @@ std::map<std::string, Command> Commands() {
          return absl::OkStatus();
        }},
       {"lookup", LookupCommand},
+      {"episode-open", EpisodeOpenCommand},
       {"stage", StageCommand},
       {"episode", [](CliContext& c) -> absl::Status {
          RETURN_IF_ERROR(NeedArgs(c, 2, "episode NAME EPISODE_ID"));
          ASSIGN_OR_RETURN(auto e, c.cache->GetEpisode(c.args[0], c.args[1]));
          *c.out << e.episode_id << ": " << StateName(e.state) << ", "
-                << e.entries << " entries\n";
+                << e.entries << " entries, robot '" << e.robot_id
+                << "', task '" << e.task << "', " << e.counts.steps
+                << " steps, " << e.counts.hits << " hits\n";
          return absl::OkStatus();
        }},
       {"commit", [](CliContext& c) -> absl::Status {
          RETURN_IF_ERROR(NeedArgs(c, 2, "commit NAME EPISODE_ID [REQUEST_ID]"));
-         ASSIGN_OR_RETURN(auto r, c.cache->Commit(c.args[0], c.args[1],
-                                                  c.args.size() > 2 ? c.args[2]
-                                                                    : ""));
+         cache::CommitRequest commit{c.args[1], c.robot_id,
+                                     c.args.size() > 2 ? c.args[2] : ""};
+         ASSIGN_OR_RETURN(auto r, c.cache->Commit(c.args[0], commit));
          *c.out << "committed " << r.entry_ids.size() << " entries"
                 << (r.replayed ? " (replayed)" : "") << "\n";
          return absl::OkStatus();
        }},
       {"abort", [](CliContext& c) -> absl::Status {
          RETURN_IF_ERROR(NeedArgs(c, 2, "abort NAME EPISODE_ID [REQUEST_ID]"));
-         ASSIGN_OR_RETURN(auto r, c.cache->Abort(c.args[0], c.args[1],
+         ASSIGN_OR_RETURN(auto r, c.cache->Abort(c.args[0],
+                                                 {c.args[1], c.robot_id},
                                                  c.args.size() > 2 ? c.args[2]
                                                                    : ""));
          *c.out << "discarded " << r.discarded << " entries"
@@ -188,10 +204,11 @@ const char* CacheCommandsUsage() {
          "  ns-drop NAME       delete a namespace and its entries\n"
          "  stats NAME         hit rate, similarity, commits, evictions\n"
          "  lookup NAME        top-1 lookup of a random key (--seed)\n"
-         "  stage NAME ID STEP stage a random entry (--seed)\n"
+         "  episode-open NAME ID [TASK]  open an episode for --robot\n"
+         "  stage NAME ID STEP stage a random entry (--seed, --robot)\n"
          "  episode NAME ID    state of one episode\n"
-         "  commit NAME ID     commit an episode's staged entries\n"
-         "  abort NAME ID      discard an episode's staged entries\n"
+         "  commit NAME ID     commit an episode's staged entries (--robot)\n"
+         "  abort NAME ID      discard an episode's staged entries (--robot)\n"
          "  session            scripted fleet session (see --session_*)\n"
          "  health             wait until the service reports SERVING\n";
 }

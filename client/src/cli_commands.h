@@ -19,6 +19,7 @@ struct CliContext {
   cache::NamespaceUpdate ns_update;   // from flags, for ns-update
   std::ostream* out = nullptr;
   uint64_t seed = 1;                  // random keys and values (lookup, stage)
+  std::string robot_id;               // episode-open, stage, commit, abort
 };
 
 // Runs `verb`; INVALID_ARGUMENT for an unknown verb or missing arguments.

@@ -4,6 +4,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
 #include "actioncache/common/splitmix64.h"
 #include "actioncache/common/status_macros.h"
 
@@ -103,7 +104,7 @@ bool IsPolicyCommand(const std::string& verb) {
 absl::Status RunPolicyCommand(const std::string& verb,
                               const std::vector<std::string>& args,
                               PolicyClient& client, uint64_t seed,
-                              std::ostream& out) {
+                              const std::string& robot, std::ostream& out) {
   if (verb == "policy-info") {
     ASSIGN_OR_RETURN(v1::PolicyInfo info, client.GetPolicyInfo());
     PrintInfo(info, out);
@@ -124,14 +125,34 @@ absl::Status RunPolicyCommand(const std::string& verb,
       return absl::InvalidArgumentError("STEP must be an integer");
     }
     ASSIGN_OR_RETURN(v1::PolicyInfo info, client.GetPolicyInfo());
-    ASSIGN_OR_RETURN(auto r, client.Predict(args[0], step,
-                                            SyntheticObservation(info, seed)));
+    v1::PredictRequest req;
+    req.set_episode_id(args[0]);
+    req.set_robot_id(robot);
+    req.set_step(step);
+    *req.mutable_observation() = SyntheticObservation(info, seed);
+    ASSIGN_OR_RETURN(auto r, client.Predict(req));
     PrintPrediction(r, out);
     return absl::OkStatus();
   }
-  RETURN_IF_ERROR(Need(args, 3, "end-episode EPISODE ROBOT success|failure|aborted"));
+  RETURN_IF_ERROR(Need(args, 3,
+                       "end-episode EPISODE ROBOT success|failure|aborted "
+                       "[STAGED_STEPS]"));
+  v1::EndEpisodeRequest req;
+  req.set_episode_id(args[0]);
+  req.set_robot_id(args[1]);
   ASSIGN_OR_RETURN(v1::EpisodeOutcome outcome, ParseOutcome(args[2]));
-  ASSIGN_OR_RETURN(auto r, client.EndEpisode(args[0], args[1], outcome));
+  req.set_outcome(outcome);
+  req.set_request_id(PolicyClient::NewRequestId(args[0]));
+  if (args.size() > 3) {
+    for (absl::string_view part : absl::StrSplit(args[3], ',', absl::SkipEmpty())) {
+      int64_t step;
+      if (!absl::SimpleAtoi(part, &step)) {
+        return absl::InvalidArgumentError("STAGED_STEPS: comma-separated steps");
+      }
+      req.add_staged_steps(step);
+    }
+  }
+  ASSIGN_OR_RETURN(auto r, client.EndEpisode(req));
   out << absl::StrFormat("ended %s: %d steps, %d hits, %d cache entries%s\n",
                          args[0], r.steps(), r.hits(), r.cache_entries(),
                          r.cache_unavailable() ? " (cache unreachable)" : "");
@@ -141,8 +162,10 @@ absl::Status RunPolicyCommand(const std::string& verb,
 const char* PolicyCommandsUsage() {
   return "  policy-info        model, observation spec and cache settings\n"
          "  start-episode ID [ROBOT] [TASK]\n"
-         "  predict ID STEP    Predict on a synthetic observation (--seed)\n"
-         "  end-episode ID ROBOT success|failure|aborted\n";
+         "  predict ID STEP    Predict on a synthetic observation (--seed, --robot)\n"
+         "  end-episode ID ROBOT success|failure|aborted [STAGED_STEPS]\n"
+         "                     STAGED_STEPS: the steps predict said were staged,\n"
+         "                     comma-separated; exactly these commit\n";
 }
 
 }  // namespace actioncache::client

@@ -13,10 +13,11 @@ namespace actioncache::client {
 
 // True if `verb` is a policy verb (then RunPolicyCommand handles it).
 bool IsPolicyCommand(const std::string& verb);
+// `robot` is sent with predict (the episode's owner).
 absl::Status RunPolicyCommand(const std::string& verb,
                               const std::vector<std::string>& args,
                               PolicyClient& client, uint64_t seed,
-                              std::ostream& out);
+                              const std::string& robot, std::ostream& out);
 const char* PolicyCommandsUsage();
 
 }  // namespace actioncache::client

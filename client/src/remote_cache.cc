@@ -110,6 +110,7 @@ class RemoteCache final : public cache::Cache {
       SetKey(keys.subspan(i, d), req.add_keys());
     }
     ToProto(o, req.mutable_options());
+    ToProto(o.steps, &req);
     v1::LookupBatchResponse resp;
     RETURN_IF_ERROR(ForgetLayoutOnError(
         ns, Call(&v1::CacheService::Stub::LookupBatch, req, &resp,
@@ -122,15 +123,22 @@ class RemoteCache final : public cache::Cache {
     return out;
   }
 
+  absl::StatusOr<cache::EpisodeInfo> OpenEpisode(
+      absl::string_view ns, const cache::EpisodeStart& start) override {
+    v1::OpenEpisodeRequest req;
+    ToProto(ns, start, &req);
+    v1::Episode resp;
+    RETURN_IF_ERROR(Call(&v1::CacheService::Stub::OpenEpisode, req, &resp));
+    return FromProto(resp);
+  }
   absl::StatusOr<int64_t> Stage(absl::string_view ns,
                                 absl::string_view fingerprint,
-                                absl::string_view episode_id,
+                                const cache::EpisodeRef& episode,
                                 std::vector<cache::StagedEntry> entries) override;
   absl::StatusOr<cache::CommitResult> Commit(
-      absl::string_view ns, absl::string_view episode_id,
-      absl::string_view request_id) override;
+      absl::string_view ns, const cache::CommitRequest& request) override;
   absl::StatusOr<cache::AbortResult> Abort(
-      absl::string_view ns, absl::string_view episode_id,
+      absl::string_view ns, const cache::EpisodeRef& episode,
       absl::string_view request_id) override;
 
   absl::StatusOr<cache::EpisodeInfo> GetEpisode(
@@ -209,12 +217,13 @@ class RemoteCache final : public cache::Cache {
 
 absl::StatusOr<int64_t> RemoteCache::Stage(
     absl::string_view ns, absl::string_view fingerprint,
-    absl::string_view episode_id, std::vector<cache::StagedEntry> entries) {
+    const cache::EpisodeRef& episode, std::vector<cache::StagedEntry> entries) {
   ASSIGN_OR_RETURN(Layout layout, LayoutOf(ns));
   v1::StageRequest req;
   req.set_namespace_name(std::string(ns));
   req.set_key_space_fingerprint(std::string(fingerprint));
-  req.set_episode_id(std::string(episode_id));
+  req.set_episode_id(episode.episode_id);
+  req.set_robot_id(episode.robot_id);
   for (const cache::StagedEntry& e : entries) {
     v1::StagedEntry* out = req.add_entries();
     out->set_step(e.step);
@@ -228,30 +237,27 @@ absl::StatusOr<int64_t> RemoteCache::Stage(
 }
 
 absl::StatusOr<cache::CommitResult> RemoteCache::Commit(
-    absl::string_view ns, absl::string_view episode_id,
-    absl::string_view request_id) {
+    absl::string_view ns, const cache::CommitRequest& request) {
   v1::CommitRequest req;
-  req.set_namespace_name(std::string(ns));
-  req.set_episode_id(std::string(episode_id));
-  req.set_request_id(std::string(request_id));
+  ToProto(ns, request, &req);
   v1::CommitResponse resp;
-  RETURN_IF_ERROR(Call(&v1::CacheService::Stub::Commit, req, &resp));
-  return cache::CommitResult{
-      {resp.entry_ids().begin(), resp.entry_ids().end()},
-      resp.evicted_entries(),
-      resp.replayed()};
+  // The service may wait for stages in flight: give it that long too.
+  RETURN_IF_ERROR(Call(&v1::CacheService::Stub::Commit, req, &resp,
+                       options_.timeout + request.stage_wait));
+  return FromProto(resp);
 }
 
 absl::StatusOr<cache::AbortResult> RemoteCache::Abort(
-    absl::string_view ns, absl::string_view episode_id,
+    absl::string_view ns, const cache::EpisodeRef& episode,
     absl::string_view request_id) {
   v1::AbortRequest req;
   req.set_namespace_name(std::string(ns));
-  req.set_episode_id(std::string(episode_id));
+  req.set_episode_id(episode.episode_id);
+  req.set_robot_id(episode.robot_id);
   req.set_request_id(std::string(request_id));
   v1::AbortResponse resp;
   RETURN_IF_ERROR(Call(&v1::CacheService::Stub::Abort, req, &resp));
-  return cache::AbortResult{resp.discarded_entries(), resp.replayed()};
+  return FromProto(resp);
 }
 
 }  // namespace

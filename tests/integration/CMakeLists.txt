@@ -52,6 +52,16 @@ if(ACTIONCACHE_WITH_TORCH)
 endif()
 
 if(ACTIONCACHE_WITH_TORCH)
+  ac_add_test(replicas_integration_test
+    SOURCES replicas_integration_test.cc
+    LIBS ac_cache_service_process ac_client LABELS integration)
+  add_dependencies(replicas_integration_test policy_server test_models)
+  target_compile_definitions(replicas_integration_test PRIVATE
+    AC_POLICY_SERVER_BIN="$<TARGET_FILE:policy_server>"
+    AC_PYTHON_POLICY="${AC_TEST_MODELS}/python_policy.pt")
+endif()
+
+if(ACTIONCACHE_WITH_TORCH)
   ac_add_test(fleet_integration_test SOURCES fleet_integration_test.cc
     LIBS ac_cache_service_process ac_fleet ac_trainer LABELS integration)
   add_dependencies(fleet_integration_test policy_server)

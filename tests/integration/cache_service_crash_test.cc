@@ -18,6 +18,7 @@
 #include "absl/synchronization/mutex.h"
 #include "actioncache/common/splitmix64.h"
 #include "cache_service_process.h"
+#include "support/cache_episodes.h"
 
 namespace actioncache::testing {
 namespace {
@@ -66,14 +67,14 @@ void Writer(cache::Cache& cache, int round, int w, History& h,
       absl::MutexLock lock(&h.mu);
       h.episodes[id] = log;
     }
-    if (!cache.Stage(kNs, kFp, id, entries).ok()) return;  // service died
+    if (!StageAs(cache, kNs, kFp, id, entries).ok()) return;  // service died
     if (rng.Uniform(3) == 0) {
-      if (!cache.Abort(kNs, id, id).ok()) return;
+      if (!AbortAs(cache, kNs, id, id).ok()) return;
       absl::MutexLock lock(&h.mu);
       h.episodes[id].fate = Fate::kAborted;
       continue;
     }
-    auto commit = cache.Commit(kNs, id, id);
+    auto commit = CommitAs(cache, kNs, id, id);
     if (!commit.ok()) return;
     absl::MutexLock lock(&h.mu);
     h.episodes[id].fate = Fate::kCommitted;

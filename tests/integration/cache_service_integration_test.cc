@@ -15,6 +15,7 @@
 #include "actioncache/rpc/tensor_codec.h"
 #include "actioncache/v1/cache_service.grpc.pb.h"
 #include "cache_service_process.h"
+#include "support/cache_episodes.h"
 
 namespace actioncache::testing {
 namespace {
@@ -85,9 +86,9 @@ TEST_F(CacheServiceIntegrationTest, EpisodeMissesThenHitsAfterCommit) {
   auto miss = cache_->Lookup(kNs, kFp, e.key, {});
   ASSERT_TRUE(miss.ok()) << miss.status();
   EXPECT_FALSE(miss->hit);
-  ASSERT_TRUE(cache_->Stage(kNs, kFp, "ep-1", {e}).ok());
+  ASSERT_TRUE(StageAs(*cache_, kNs, kFp, "ep-1", {e}).ok());
   EXPECT_FALSE(cache_->Lookup(kNs, kFp, e.key, {})->hit);  // still pending
-  auto commit = cache_->Commit(kNs, "ep-1", "req-1");
+  auto commit = CommitAs(*cache_, kNs, "ep-1", "req-1");
   ASSERT_TRUE(commit.ok()) << commit.status();
   auto hit = cache_->Lookup(kNs, kFp, e.key, {});
   ASSERT_TRUE(hit.ok());
@@ -121,6 +122,7 @@ TEST_F(CacheServiceIntegrationTest, MalformedTensorsGetInvalidArgument) {
 }
 
 TEST_F(CacheServiceIntegrationTest, StageChecksValueShapeAndDtype) {
+  ASSERT_TRUE(cache_->OpenEpisode(kNs, {"ep-shape", "", "", kFp}).ok());
   auto stage = [&](v1::DType dtype, std::vector<int64_t> shape, size_t bytes) {
     v1::StageRequest req;
     req.set_namespace_name(kNs);
@@ -159,14 +161,14 @@ TEST_F(CacheServiceIntegrationTest, StateErrorsGetTheirCodes) {
   wrong_fp.set_key_space_fingerprint("other-model");
   EXPECT_EQ(Call(wrong_fp), grpc::StatusCode::FAILED_PRECONDITION);
 
-  ASSERT_TRUE(cache_->Stage(kNs, kFp, "ep-a", {Entry(rng_, 0)}).ok());
-  ASSERT_TRUE(cache_->Abort(kNs, "ep-a", "").ok());
-  EXPECT_EQ(cache_->Commit(kNs, "ep-a", "").status().code(),
+  ASSERT_TRUE(StageAs(*cache_, kNs, kFp, "ep-a", {Entry(rng_, 0)}).ok());
+  ASSERT_TRUE(AbortAs(*cache_, kNs, "ep-a", "").ok());
+  EXPECT_EQ(CommitAs(*cache_, kNs, "ep-a", "").status().code(),
             absl::StatusCode::kFailedPrecondition);
-  EXPECT_EQ(cache_->Commit(kNs, "never-staged", "").status().code(),
+  EXPECT_EQ(CommitAs(*cache_, kNs, "never-staged", "").status().code(),
             absl::StatusCode::kNotFound);
   EXPECT_EQ(
-      cache_->Stage(kNs, kFp, std::string(200, 'x'), {Entry(rng_, 0)})
+      StageAs(*cache_, kNs, kFp, std::string(200, 'x'), {Entry(rng_, 0)})
           .status()
           .code(),
       absl::StatusCode::kInvalidArgument);
@@ -180,14 +182,48 @@ TEST_F(CacheServiceIntegrationTest, StateErrorsGetTheirCodes) {
 
 TEST_F(CacheServiceIntegrationTest, RepeatedCommitReplaysFirstAnswer) {
   ASSERT_TRUE(
-      cache_->Stage(kNs, kFp, "ep", {Entry(rng_, 0), Entry(rng_, 1)}).ok());
-  auto first = cache_->Commit(kNs, "ep", "r");
-  auto second = cache_->Commit(kNs, "ep", "r");
+      StageAs(*cache_, kNs, kFp, "ep", {Entry(rng_, 0), Entry(rng_, 1)}).ok());
+  auto first = CommitAs(*cache_, kNs, "ep", "r");
+  auto second = CommitAs(*cache_, kNs, "ep", "r");
   ASSERT_TRUE(first.ok() && second.ok());
   EXPECT_FALSE(first->replayed);
   EXPECT_TRUE(second->replayed);
   EXPECT_EQ(first->entry_ids, second->entry_ids);
   EXPECT_EQ(cache_->GetStats(kNs)->entries, 2);
+}
+
+TEST_F(CacheServiceIntegrationTest, EpisodesBelongToTheirRobotAcrossClients) {
+  std::unique_ptr<cache::Cache> other = service_->Client();
+  ASSERT_TRUE(cache_->OpenEpisode(kNs, {"ep", "arm-1", "press", kFp}).ok());
+  ASSERT_TRUE(other->Stage(kNs, kFp, {"ep", "arm-1"}, {Entry(rng_, 0)}).ok());
+  EXPECT_EQ(other->Stage(kNs, kFp, {"ep", "arm-2"}, {Entry(rng_, 1)})
+                .status()
+                .code(),
+            absl::StatusCode::kPermissionDenied);
+  EXPECT_EQ(other->OpenEpisode(kNs, {"ep", "arm-2", "", kFp}).status().code(),
+            absl::StatusCode::kAlreadyExists);
+  // A stage still on its way from another client is waited for.
+  cache::StagedEntry late = Entry(rng_, 1);
+  std::thread stager([&] {
+    absl::SleepFor(absl::Milliseconds(100));
+    EXPECT_TRUE(other->Stage(kNs, kFp, {"ep", "arm-1"}, {late}).ok());
+  });
+  cache::CommitRequest commit{"ep", "arm-1", "c1", std::vector<int64_t>{0, 1}};
+  EXPECT_EQ(cache_->Commit(kNs, cache::CommitRequest{"ep", "arm-2", "c0"})
+                .status()
+                .code(),
+            absl::StatusCode::kPermissionDenied);
+  auto r = cache_->Commit(kNs, commit);
+  stager.join();
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ(r->entry_ids.size(), 2u);
+  // One that never comes: ABORTED after the service's stage wait.
+  ASSERT_TRUE(StageAs(*cache_, kNs, kFp, "ep-2", {Entry(rng_, 0)}).ok());
+  auto missing = cache_->Commit(
+      kNs, cache::CommitRequest{"ep-2", kRobot, "c2", std::vector<int64_t>{0, 5}});
+  EXPECT_EQ(missing.status().code(), absl::StatusCode::kAborted);
+  EXPECT_EQ(cache_->GetEpisode(kNs, "ep-2")->state,
+            cache::EpisodeState::kPending);
 }
 
 TEST_F(CacheServiceIntegrationTest, ManyConcurrentClientsStageAndCommit) {
@@ -203,12 +239,12 @@ TEST_F(CacheServiceIntegrationTest, ManyConcurrentClientsStageAndCommit) {
         for (int s = 0; s < kSteps; ++s) {
           cache::StagedEntry entry = Entry(rng, s);
           if (!cache->Lookup(kNs, kFp, entry.key, {}).ok() ||
-              !cache->Stage(kNs, kFp, ep, {entry}).ok()) {
+              !StageAs(*cache, kNs, kFp, ep, {entry}).ok()) {
             ++failures;
           }
         }
-        const bool ok = e % 3 != 0 ? cache->Commit(kNs, ep, ep).ok()
-                                   : cache->Abort(kNs, ep, ep).ok();
+        const bool ok = e % 3 != 0 ? CommitAs(*cache, kNs, ep, ep).ok()
+                                   : AbortAs(*cache, kNs, ep, ep).ok();
         if (!ok) ++failures;
       }
     });
@@ -226,8 +262,8 @@ TEST_F(CacheServiceIntegrationTest, ManyConcurrentClientsStageAndCommit) {
 
 TEST_F(CacheServiceIntegrationTest, SigtermDrainsAndCommitsSurviveRestart) {
   cache::StagedEntry e = Entry(rng_, 0);
-  ASSERT_TRUE(cache_->Stage(kNs, kFp, "ep", {e}).ok());
-  ASSERT_TRUE(cache_->Commit(kNs, "ep", "").ok());
+  ASSERT_TRUE(StageAs(*cache_, kNs, kFp, "ep", {e}).ok());
+  ASSERT_TRUE(CommitAs(*cache_, kNs, "ep", "").ok());
   auto code = service_->Stop(SIGTERM);
   ASSERT_TRUE(code.ok());
   EXPECT_EQ(*code, 0);
@@ -241,8 +277,8 @@ TEST_F(CacheServiceIntegrationTest, SigtermDrainsAndCommitsSurviveRestart) {
 
 TEST_F(CacheServiceIntegrationTest, LookupBatchAnswersInOrder) {
   cache::StagedEntry a = Entry(rng_, 0), b = Entry(rng_, 1);
-  ASSERT_TRUE(cache_->Stage(kNs, kFp, "ep", {a, b}).ok());
-  ASSERT_TRUE(cache_->Commit(kNs, "ep", "").ok());
+  ASSERT_TRUE(StageAs(*cache_, kNs, kFp, "ep", {a, b}).ok());
+  ASSERT_TRUE(CommitAs(*cache_, kNs, "ep", "").ok());
   std::vector<float> keys = b.key;
   const std::vector<float> miss = RandomKey(rng_);
   keys.insert(keys.end(), miss.begin(), miss.end());
@@ -267,8 +303,8 @@ class TracingServiceTest : public CacheServiceIntegrationTest {
 TEST_F(TracingServiceTest, TraceHoldsTheTrafficAfterSigterm) {
   cache::StagedEntry e = Entry(rng_, 0);
   ASSERT_FALSE(cache_->Lookup(kNs, kFp, e.key, {})->hit);
-  ASSERT_TRUE(cache_->Stage(kNs, kFp, "ep-t", {e}).ok());
-  ASSERT_TRUE(cache_->Commit(kNs, "ep-t", "").ok());
+  ASSERT_TRUE(StageAs(*cache_, kNs, kFp, "ep-t", {e}).ok());
+  ASSERT_TRUE(CommitAs(*cache_, kNs, "ep-t", "").ok());
   ASSERT_TRUE(cache_->Lookup(kNs, kFp, e.key, {})->hit);
   auto code = service_->Stop(SIGTERM);
   ASSERT_TRUE(code.ok());

@@ -12,6 +12,7 @@
 #include "actioncache/client/policy_client.h"
 #include "actioncache/policy_grpc/jpeg.h"
 #include "cache_service_process.h"
+#include "test_observation.h"
 
 namespace actioncache::testing {
 namespace {
@@ -19,20 +20,8 @@ namespace {
 constexpr char kNs[] = "policy-it";
 
 v1::Observation Obs(int step, float variant = 0) {
-  v1::Observation o;
-  o.set_instruction("press the red button");
-  std::vector<float> state = {0.1f * step, 1.0f + variant, -0.5f, 0.25f};
-  v1::Tensor& s = (*o.mutable_tensors())["state"];
-  s.set_dtype(v1::DTYPE_FLOAT32);
-  s.add_shape(4);
-  s.set_data(state.data(), state.size() * 4);
-  v1::Tensor& c = (*o.mutable_tensors())["camera"];
-  c.set_dtype(v1::DTYPE_UINT8);
-  c.add_shape(8);
-  c.add_shape(8);
-  c.add_shape(3);
-  c.set_data(std::string(192, static_cast<char>(10 * step)));
-  return o;
+  return PythonPolicyObservation({0.1f * step, 1.0f + variant, -0.5f, 0.25f},
+                                 std::string(192, static_cast<char>(10 * step)));
 }
 
 class PolicyServerTest : public ::testing::Test {
@@ -115,7 +104,7 @@ TEST_F(PolicyServerTest, MissesThenHitsAfterASuccessfulEpisode) {
   auto stats = cache_->Client()->GetStats(kNs);
   ASSERT_TRUE(stats.ok());
   EXPECT_EQ(stats->entries, 5);
-  EXPECT_EQ(stats->commits, 1);
+  EXPECT_EQ(stats->commits, 2);  // the second, all hits, committed nothing
 }
 
 TEST_F(PolicyServerTest, FailedEpisodeLeavesTheCacheUnchanged) {
@@ -187,8 +176,10 @@ TEST_F(PolicyServerTest, CameraFramesMayArriveAsJpeg) {
 
 TEST_F(PolicyServerTest, BadRequestsGetPreciseCodes) {
   client::PolicyClient c = Client(*policy_);
-  EXPECT_EQ(c.Predict("never-started", 0, Obs(0)).status().code(),
-            absl::StatusCode::kNotFound);
+  // An episode the cache does not know is served, and nothing is staged.
+  auto unknown = c.Predict("never-started", 0, Obs(0));
+  ASSERT_TRUE(unknown.ok()) << unknown.status();
+  EXPECT_FALSE(unknown->cache().staged());
   ASSERT_TRUE(c.StartEpisode("ep", "arm-1", "").ok());
   v1::Observation wrong = Obs(0);
   (*wrong.mutable_tensors())["state"].set_shape(0, 5);
@@ -203,11 +194,11 @@ TEST_F(PolicyServerTest, BadRequestsGetPreciseCodes) {
   EXPECT_EQ(c.Predict("ep", 0, Obs(0), bad_level).status().code(),
             absl::StatusCode::kInvalidArgument);
   EXPECT_EQ(c.StartEpisode("ep", "arm-2", "").status().code(),
-            absl::StatusCode::kFailedPrecondition);
+            absl::StatusCode::kAlreadyExists);
   EXPECT_EQ(c.EndEpisode("ep", "arm-2", v1::EPISODE_OUTCOME_SUCCESS)
                 .status()
                 .code(),
-            absl::StatusCode::kFailedPrecondition);
+            absl::StatusCode::kPermissionDenied);
   EXPECT_TRUE(c.EndEpisode("ep", "arm-1", v1::EPISODE_OUTCOME_FAILURE).ok());
 }
 

@@ -18,6 +18,12 @@ add_custom_command(
   COMMAND make_cpp_policy ${AC_TEST_MODELS}/cpp_policy.pt
   DEPENDS make_cpp_policy
   COMMENT "torch::jit::Module::save cpp_policy.pt")
+add_custom_command(
+  OUTPUT ${AC_TEST_MODELS}/cpp_policy_retrained.pt
+  COMMAND make_cpp_policy ${AC_TEST_MODELS}/cpp_policy_retrained.pt 2.001
+  DEPENDS make_cpp_policy
+  COMMENT "torch::jit::Module::save cpp_policy_retrained.pt")
 add_custom_target(test_models ALL DEPENDS
-  ${AC_TEST_MODELS}/python_policy.pt ${AC_TEST_MODELS}/cpp_policy.pt)
+  ${AC_TEST_MODELS}/python_policy.pt ${AC_TEST_MODELS}/cpp_policy.pt
+  ${AC_TEST_MODELS}/cpp_policy_retrained.pt)
 set(AC_TEST_MODELS ${AC_TEST_MODELS} PARENT_SCOPE)

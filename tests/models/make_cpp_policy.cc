@@ -4,18 +4,21 @@
 // parameter:
 //   key_source = state * scale                         (D = 3)
 //   velocity   = scale * (cond["target"] - x) * (1 - tau)
-// Usage: make_cpp_policy OUT.pt
+// Usage: make_cpp_policy OUT.pt [SCALE]   (SCALE 2 by default; another
+// value is the same model "retrained": one weight changed)
 #include <torch/script.h>
 
 #include <iostream>
+#include <string>
 
 int main(int argc, char** argv) {
-  if (argc != 2) {
-    std::cerr << "usage: make_cpp_policy OUT.pt\n";
+  if (argc != 2 && argc != 3) {
+    std::cerr << "usage: make_cpp_policy OUT.pt [SCALE]\n";
     return 2;
   }
+  const double scale = argc == 3 ? std::stod(argv[2]) : 2.0;
   torch::jit::Module m("CppPolicy");
-  m.register_parameter("scale", torch::full({1}, 2.0), false);
+  m.register_parameter("scale", torch::full({1}, scale), false);
   m.register_attribute("model_name", c10::StringType::get(),
                        std::string("cpp-test-policy"));
   m.register_attribute("action_horizon", c10::IntType::get(), int64_t{3});

@@ -3,6 +3,7 @@ ac_add_test(replacement_policy_test SOURCES replacement_policy_test.cc LIBS ac_c
 ac_add_test(flat_index_test SOURCES flat_index_test.cc LIBS ac_cache)
 ac_add_test(sqlite_store_test SOURCES sqlite_store_test.cc LIBS ac_cache)
 ac_add_test(cache_test SOURCES cache_test.cc LIBS ac_cache)
+ac_add_test(cache_episodes_test SOURCES cache_episodes_test.cc LIBS ac_cache)
 ac_add_test(key_projection_test SOURCES key_projection_test.cc LIBS ac_engine)
 ac_add_test(flow_sampler_test SOURCES flow_sampler_test.cc LIBS ac_engine)
 if(ACTIONCACHE_WITH_TORCH)
@@ -11,7 +12,8 @@ if(ACTIONCACHE_WITH_TORCH)
   add_dependencies(torchscript_backend_test test_models)
   target_compile_definitions(torchscript_backend_test PRIVATE
     AC_PYTHON_POLICY="${AC_TEST_MODELS}/python_policy.pt"
-    AC_CPP_POLICY="${AC_TEST_MODELS}/cpp_policy.pt")
+    AC_CPP_POLICY="${AC_TEST_MODELS}/cpp_policy.pt"
+    AC_CPP_POLICY_RETRAINED="${AC_TEST_MODELS}/cpp_policy_retrained.pt")
 endif()
 ac_add_test(policy_engine_test SOURCES policy_engine_test.cc LIBS ac_engine)
 if(ACTIONCACHE_BUILD_SERVICES)

@@ -9,9 +9,14 @@
 #include <thread>
 
 #include "actioncache/common/clock.h"
+#include "../support/cache_episodes.h"
 
 namespace actioncache::cache {
 namespace {
+
+using ::actioncache::testing::AbortAs;
+using ::actioncache::testing::CommitAs;
+using ::actioncache::testing::StageAs;
 
 constexpr char kNs[] = "pi05";
 constexpr char kFp[] = "fp-1";
@@ -73,8 +78,8 @@ class CacheTest : public ::testing::Test {
     return r.ok() ? *r : LookupResult{};
   }
   void StageAndCommit(const std::string& ep, std::vector<StagedEntry> e) {
-    ASSERT_TRUE(cache_->Stage(kNs, kFp, ep, std::move(e)).ok());
-    ASSERT_TRUE(cache_->Commit(kNs, ep, "req-" + ep).ok());
+    ASSERT_TRUE(StageAs(*cache_, kNs, kFp, ep, std::move(e)).ok());
+    ASSERT_TRUE(CommitAs(*cache_, kNs, ep, "req-" + ep).ok());
   }
 
   ManualClock clock_{absl::FromUnixSeconds(1'700'000'000)};
@@ -89,9 +94,9 @@ TEST_F(CacheTest, EmptyNamespaceMisses) {
 }
 
 TEST_F(CacheTest, PendingEntriesAreInvisibleUntilCommit) {
-  ASSERT_TRUE(cache_->Stage(kNs, kFp, "ep1", {Entry(0, 1, 0.5f)}).ok());
+  ASSERT_TRUE(StageAs(*cache_, kNs, kFp, "ep1", {Entry(0, 1, 0.5f)}).ok());
   EXPECT_FALSE(Find(1).hit);
-  auto commit = cache_->Commit(kNs, "ep1", "r1");
+  auto commit = CommitAs(*cache_, kNs, "ep1", "r1");
   ASSERT_TRUE(commit.ok()) << commit.status();
   ASSERT_EQ(commit->entry_ids.size(), 1u);
   LookupResult r = Find(1);
@@ -131,16 +136,16 @@ TEST_F(CacheTest, PrefillAlwaysMissesAndCountsMiss) {
 }
 
 TEST_F(CacheTest, CommitIsAllOrNothingAndIdempotent) {
-  ASSERT_TRUE(cache_->Stage(kNs, kFp, "ep", {Entry(0, 1, 1.f)}).ok());
-  ASSERT_TRUE(cache_->Stage(kNs, kFp, "ep", {Entry(1, 2, 2.f)}).ok());
+  ASSERT_TRUE(StageAs(*cache_, kNs, kFp, "ep", {Entry(0, 1, 1.f)}).ok());
+  ASSERT_TRUE(StageAs(*cache_, kNs, kFp, "ep", {Entry(1, 2, 2.f)}).ok());
   // Restaging a step replaces it rather than adding a duplicate.
-  auto pending = cache_->Stage(kNs, kFp, "ep", {Entry(1, 3, 3.f)});
+  auto pending = StageAs(*cache_, kNs, kFp, "ep", {Entry(1, 3, 3.f)});
   ASSERT_TRUE(pending.ok());
   EXPECT_EQ(*pending, 2);
-  auto first = cache_->Commit(kNs, "ep", "r");
+  auto first = CommitAs(*cache_, kNs, "ep", "r");
   ASSERT_TRUE(first.ok());
   EXPECT_FALSE(first->replayed);
-  auto again = cache_->Commit(kNs, "ep", "r");
+  auto again = CommitAs(*cache_, kNs, "ep", "r");
   ASSERT_TRUE(again.ok());
   EXPECT_TRUE(again->replayed);
   EXPECT_EQ(again->entry_ids, first->entry_ids);
@@ -152,14 +157,14 @@ TEST_F(CacheTest, CommitIsAllOrNothingAndIdempotent) {
 }
 
 TEST_F(CacheTest, AbortDiscardsAndCommitAfterAbortFails) {
-  ASSERT_TRUE(cache_->Stage(kNs, kFp, "ep", {Entry(0, 1, 1.f)}).ok());
-  auto abort = cache_->Abort(kNs, "ep", "a");
+  ASSERT_TRUE(StageAs(*cache_, kNs, kFp, "ep", {Entry(0, 1, 1.f)}).ok());
+  auto abort = AbortAs(*cache_, kNs, "ep", "a");
   ASSERT_TRUE(abort.ok());
   EXPECT_EQ(abort->discarded, 1);
-  EXPECT_TRUE(cache_->Abort(kNs, "ep", "a")->replayed);
-  EXPECT_EQ(cache_->Commit(kNs, "ep", "c").status().code(),
+  EXPECT_TRUE(AbortAs(*cache_, kNs, "ep", "a")->replayed);
+  EXPECT_EQ(CommitAs(*cache_, kNs, "ep", "c").status().code(),
             absl::StatusCode::kFailedPrecondition);
-  EXPECT_EQ(cache_->Stage(kNs, kFp, "ep", {Entry(1, 1, 1.f)}).status().code(),
+  EXPECT_EQ(StageAs(*cache_, kNs, kFp, "ep", {Entry(1, 1, 1.f)}).status().code(),
             absl::StatusCode::kFailedPrecondition);
   EXPECT_FALSE(Find(1).hit);
   EXPECT_EQ(cache_->GetStats(kNs)->aborts, 1);
@@ -167,14 +172,14 @@ TEST_F(CacheTest, AbortDiscardsAndCommitAfterAbortFails) {
 
 TEST_F(CacheTest, AbortAfterCommitFails) {
   StageAndCommit("ep", {Entry(0, 1, 1.f)});
-  EXPECT_EQ(cache_->Abort(kNs, "ep", "").status().code(),
+  EXPECT_EQ(AbortAs(*cache_, kNs, "ep", "").status().code(),
             absl::StatusCode::kFailedPrecondition);
 }
 
 TEST_F(CacheTest, UnknownEpisodeAndNamespaceAreNotFound) {
-  EXPECT_EQ(cache_->Commit(kNs, "nope", "").status().code(),
+  EXPECT_EQ(CommitAs(*cache_, kNs, "nope", "").status().code(),
             absl::StatusCode::kNotFound);
-  EXPECT_EQ(cache_->Abort(kNs, "nope", "").status().code(),
+  EXPECT_EQ(AbortAs(*cache_, kNs, "nope", "").status().code(),
             absl::StatusCode::kNotFound);
   EXPECT_EQ(cache_->GetEpisode(kNs, "nope").status().code(),
             absl::StatusCode::kNotFound);
@@ -200,18 +205,18 @@ TEST_F(CacheTest, BadInputIsRejected) {
   EXPECT_EQ(cache_->Lookup(kNs, kFp, AxisKey(1), bad_t).status().code(),
             StatusCode::kInvalidArgument);
   StagedEntry short_value{0, AxisKey(1), std::vector<float>(5, 1.f)};
-  EXPECT_EQ(cache_->Stage(kNs, kFp, "ep", {short_value}).status().code(),
+  EXPECT_EQ(StageAs(*cache_, kNs, kFp, "ep", {short_value}).status().code(),
             StatusCode::kInvalidArgument);
   StagedEntry inf_value = Entry(0, 1, std::numeric_limits<float>::infinity());
-  EXPECT_EQ(cache_->Stage(kNs, kFp, "ep", {inf_value}).status().code(),
+  EXPECT_EQ(StageAs(*cache_, kNs, kFp, "ep", {inf_value}).status().code(),
             StatusCode::kInvalidArgument);
-  EXPECT_EQ(cache_->Stage(kNs, kFp, "", {Entry(0, 1, 1.f)}).status().code(),
+  EXPECT_EQ(StageAs(*cache_, kNs, kFp, "", {Entry(0, 1, 1.f)}).status().code(),
             StatusCode::kInvalidArgument);
-  EXPECT_EQ(cache_->Stage(kNs, kFp, std::string(129, 'e'), {Entry(0, 1, 1.f)})
+  EXPECT_EQ(StageAs(*cache_, kNs, kFp, std::string(129, 'e'), {Entry(0, 1, 1.f)})
                 .status()
                 .code(),
             StatusCode::kInvalidArgument);
-  EXPECT_EQ(cache_->Stage(kNs, kFp, "ep", {}).status().code(),
+  EXPECT_EQ(StageAs(*cache_, kNs, kFp, "ep", {}).status().code(),
             StatusCode::kInvalidArgument);
   // Nothing of the above reached the pending buffers.
   EXPECT_EQ(cache_->GetStats(kNs)->pending_entries, 0);
@@ -232,8 +237,8 @@ TEST_F(CacheTest, CreateNamespaceIsIdempotentButRefusesOtherConfig) {
 TEST_F(CacheTest, EvictsByPolicyToStayWithinCapacity) {
   ASSERT_TRUE(cache_->CreateNamespace("small", SmallConfig(2)).ok());
   auto stage = [&](const std::string& ep, int axis) {
-    ASSERT_TRUE(cache_->Stage("small", kFp, ep, {Entry(0, axis, 1.f)}).ok());
-    ASSERT_TRUE(cache_->Commit("small", ep, "").ok());
+    ASSERT_TRUE(StageAs(*cache_, "small", kFp, ep, {Entry(0, axis, 1.f)}).ok());
+    ASSERT_TRUE(CommitAs(*cache_, "small", ep, "").ok());
   };
   stage("a", 1);
   stage("b", 2);
@@ -251,8 +256,8 @@ TEST_F(CacheTest, EvictsByPolicyToStayWithinCapacity) {
 TEST_F(CacheTest, ReadOnlyLookupsDoNotChangeEvictionOrder) {
   ASSERT_TRUE(cache_->CreateNamespace("small", SmallConfig(2)).ok());
   auto stage = [&](const std::string& ep, int axis) {
-    ASSERT_TRUE(cache_->Stage("small", kFp, ep, {Entry(0, axis, 1.f)}).ok());
-    ASSERT_TRUE(cache_->Commit("small", ep, "").ok());
+    ASSERT_TRUE(StageAs(*cache_, "small", kFp, ep, {Entry(0, axis, 1.f)}).ok());
+    ASSERT_TRUE(CommitAs(*cache_, "small", ep, "").ok());
   };
   stage("a", 1);
   stage("b", 2);
@@ -267,7 +272,7 @@ TEST_F(CacheTest, ReadOnlyNamespaceRefusesWrites) {
   NamespaceUpdate u;
   u.read_only = true;
   ASSERT_TRUE(cache_->UpdateNamespace(kNs, u).ok());
-  EXPECT_EQ(cache_->Stage(kNs, kFp, "ep", {Entry(0, 1, 1.f)}).status().code(),
+  EXPECT_EQ(StageAs(*cache_, kNs, kFp, "ep", {Entry(0, 1, 1.f)}).status().code(),
             absl::StatusCode::kFailedPrecondition);
 }
 
@@ -285,18 +290,18 @@ TEST_F(CacheTest, LoweringCapacityEvicts) {
 }
 
 TEST_F(CacheTest, PendingBuffersExpireAfterTtl) {
-  ASSERT_TRUE(cache_->Stage(kNs, kFp, "slow", {Entry(0, 1, 1.f)}).ok());
+  ASSERT_TRUE(StageAs(*cache_, kNs, kFp, "slow", {Entry(0, 1, 1.f)}).ok());
   clock_.Advance(absl::Seconds(30));
-  ASSERT_TRUE(cache_->Stage(kNs, kFp, "fresh", {Entry(0, 2, 1.f)}).ok());
+  ASSERT_TRUE(StageAs(*cache_, kNs, kFp, "fresh", {Entry(0, 2, 1.f)}).ok());
   clock_.Advance(absl::Seconds(31));
   auto expired = cache_->ExpirePending();
   ASSERT_TRUE(expired.ok());
   EXPECT_EQ(*expired, 1);
-  EXPECT_EQ(cache_->Commit(kNs, "slow", "").status().code(),
+  EXPECT_EQ(CommitAs(*cache_, kNs, "slow", "").status().code(),
             absl::StatusCode::kFailedPrecondition);
   EXPECT_EQ(cache_->GetEpisode(kNs, "slow")->state, EpisodeState::kExpired);
   EXPECT_EQ(cache_->GetEpisode(kNs, "fresh")->state, EpisodeState::kPending);
-  EXPECT_TRUE(cache_->Commit(kNs, "fresh", "").ok());
+  EXPECT_TRUE(CommitAs(*cache_, kNs, "fresh", "").ok());
   EXPECT_EQ(cache_->GetStats(kNs)->expired, 1);
 }
 
@@ -305,17 +310,17 @@ TEST_F(CacheTest, EpisodeLimitIsResourceExhausted) {
   c.max_episode_entries = 2;
   ASSERT_TRUE(cache_->CreateNamespace("lim", c).ok());
   ASSERT_TRUE(
-      cache_->Stage("lim", kFp, "ep", {Entry(0, 1, 1.f), Entry(1, 2, 1.f)})
+      StageAs(*cache_, "lim", kFp, "ep", {Entry(0, 1, 1.f), Entry(1, 2, 1.f)})
           .ok());
-  EXPECT_EQ(cache_->Stage("lim", kFp, "ep", {Entry(2, 3, 1.f)}).status().code(),
+  EXPECT_EQ(StageAs(*cache_, "lim", kFp, "ep", {Entry(2, 3, 1.f)}).status().code(),
             absl::StatusCode::kResourceExhausted);
 }
 
 TEST_F(CacheTest, CommittedStateSurvivesReopen) {
   StageAndCommit("ep1", {Entry(0, 1, 1.f), Entry(1, 2, 2.f)});
-  ASSERT_TRUE(cache_->Stage(kNs, kFp, "ep2", {Entry(0, 3, 3.f)}).ok());
-  ASSERT_TRUE(cache_->Abort(kNs, "ep2", "").ok());
-  ASSERT_TRUE(cache_->Stage(kNs, kFp, "ep3", {Entry(0, 4, 4.f)}).ok());
+  ASSERT_TRUE(StageAs(*cache_, kNs, kFp, "ep2", {Entry(0, 3, 3.f)}).ok());
+  ASSERT_TRUE(AbortAs(*cache_, kNs, "ep2", "").ok());
+  ASSERT_TRUE(StageAs(*cache_, kNs, kFp, "ep3", {Entry(0, 4, 4.f)}).ok());
   const EntryId id1 = Find(1).entry_id;
   Reopen();
   LookupResult r = Find(1);
@@ -324,8 +329,8 @@ TEST_F(CacheTest, CommittedStateSurvivesReopen) {
   EXPECT_EQ(Find(2).value, Value(2.f));
   EXPECT_FALSE(Find(3).hit);  // aborted
   EXPECT_FALSE(Find(4).hit);  // pending buffers are not durable
-  EXPECT_TRUE(cache_->Commit(kNs, "ep1", "")->replayed);
-  EXPECT_EQ(cache_->Commit(kNs, "ep2", "").status().code(),
+  EXPECT_TRUE(CommitAs(*cache_, kNs, "ep1", "")->replayed);
+  EXPECT_EQ(CommitAs(*cache_, kNs, "ep2", "").status().code(),
             absl::StatusCode::kFailedPrecondition);
   auto stats = cache_->GetStats(kNs);
   EXPECT_EQ(stats->commits, 1);
@@ -340,8 +345,8 @@ TEST_F(CacheTest, CheckpointRestoresEvictionOrderAcrossRestart) {
   ASSERT_TRUE(cache_->CreateNamespace("lfu", SmallConfig(2, PolicyKind::kLfu))
                   .ok());
   auto stage = [&](const std::string& ep, int axis) {
-    ASSERT_TRUE(cache_->Stage("lfu", kFp, ep, {Entry(0, axis, 1.f)}).ok());
-    ASSERT_TRUE(cache_->Commit("lfu", ep, "").ok());
+    ASSERT_TRUE(StageAs(*cache_, "lfu", kFp, ep, {Entry(0, axis, 1.f)}).ok());
+    ASSERT_TRUE(CommitAs(*cache_, "lfu", ep, "").ok());
   };
   stage("a", 1);
   stage("b", 2);
@@ -403,11 +408,11 @@ TEST_F(CacheTest, ConcurrentEpisodesCommitWithoutLossOrDuplicates) {
                                std::to_string(e);
         std::vector<StagedEntry> entries;
         for (int s = 0; s < 3; ++s) entries.push_back(Entry(s, s, 1.f));
-        ASSERT_TRUE(cache_->Stage(kNs, kFp, ep, entries).ok());
+        ASSERT_TRUE(StageAs(*cache_, kNs, kFp, ep, entries).ok());
         if (e % 2 == 0) {
-          ASSERT_TRUE(cache_->Commit(kNs, ep, "").ok());
+          ASSERT_TRUE(CommitAs(*cache_, kNs, ep, "").ok());
         } else {
-          ASSERT_TRUE(cache_->Abort(kNs, ep, "").ok());
+          ASSERT_TRUE(AbortAs(*cache_, kNs, ep, "").ok());
         }
         cache_->Lookup(kNs, kFp, AxisKey(e), {}).IgnoreError();
       }

@@ -11,6 +11,7 @@
 
 #include "actioncache/common/splitmix64.h"
 #include "actioncache/engine/fingerprint.h"
+#include "actioncache/engine/weights_digest.h"
 
 namespace actioncache::engine {
 namespace {
@@ -153,15 +154,35 @@ TEST(FingerprintTest, DependsOnEveryFieldAndIsStable) {
   const std::string fa = KeySpaceFingerprint(a);
   EXPECT_EQ(fa.size(), 32u);
   EXPECT_EQ(fa, KeySpaceFingerprint(a));
-  EXPECT_EQ(fa, "111ee25efbfd8e939854a4a34e8208c6");
-  std::vector<KeySpace> others(6, a);
+  EXPECT_EQ(fa, "f6504eb91b7b23e1c1a22ff9def1a17c");
+  std::vector<KeySpace> others(7, a);
   others[0].model_name = "gr00t";
   others[1].key_source = "vlm_inputs";
   others[2].projection.source_dim = 16384;
   others[3].projection.key_dim = 256;
   others[4].projection.density = 0.02;
   others[5].projection.seed = 1;
+  others[6].weights_digest = "0a";
   for (const KeySpace& o : others) EXPECT_NE(KeySpaceFingerprint(o), fa);
+}
+
+TEST(WeightsDigestTest, IsSha256OfEachTensorsHeaderAndBytes) {
+  EXPECT_EQ(WeightsDigest().Finish(),  // nothing added: SHA-256 of ""
+            "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  const float w[2] = {1.0f, 2.0f};
+  const absl::string_view bytes(reinterpret_cast<const char*>(w), sizeof w);
+  auto digest = [&](absl::string_view name, absl::string_view data) {
+    WeightsDigest d;
+    d.Add(name, "Float", {2}, data);
+    return d.Finish();
+  };
+  const std::string base = digest("head.weight", bytes);
+  EXPECT_EQ(base, digest("head.weight", bytes));
+  EXPECT_NE(base, digest("head.bias", bytes));
+  const float changed[2] = {1.0f, 2.0000002f};
+  EXPECT_NE(base, digest("head.weight",
+                         absl::string_view(reinterpret_cast<const char*>(changed),
+                                           sizeof changed)));
 }
 
 }  // namespace

@@ -123,17 +123,21 @@ class DownCache final : public cache::Cache {
       const cache::LookupOptions&) override {
     return Down<std::vector<cache::LookupResult>>();
   }
+  absl::StatusOr<cache::EpisodeInfo> OpenEpisode(
+      absl::string_view, const cache::EpisodeStart&) override {
+    return Down<cache::EpisodeInfo>();
+  }
   absl::StatusOr<int64_t> Stage(absl::string_view, absl::string_view,
-                                absl::string_view,
+                                const cache::EpisodeRef&,
                                 std::vector<cache::StagedEntry>) override {
     return Down<int64_t>();
   }
-  absl::StatusOr<cache::CommitResult> Commit(absl::string_view,
-                                             absl::string_view,
-                                             absl::string_view) override {
+  absl::StatusOr<cache::CommitResult> Commit(
+      absl::string_view, const cache::CommitRequest&) override {
     return Down<cache::CommitResult>();
   }
-  absl::StatusOr<cache::AbortResult> Abort(absl::string_view, absl::string_view,
+  absl::StatusOr<cache::AbortResult> Abort(absl::string_view,
+                                           const cache::EpisodeRef&,
                                            absl::string_view) override {
     return Down<cache::AbortResult>();
   }
@@ -150,6 +154,7 @@ PredictInput Input(std::string episode, std::vector<float> state,
                    uint64_t seed = 7) {
   PredictInput in;
   in.episode_id = std::move(episode);
+  in.robot_id = "arm-1";
   HostTensor t{DType::kFloat32, {4}, {}};
   t.data.assign(reinterpret_cast<const char*>(state.data()), 16);
   in.observation.tensors["state"] = std::move(t);
@@ -179,8 +184,17 @@ class PolicyEngineTest : public ::testing::Test {
   std::unique_ptr<cache::LocalCache> cache_;
 };
 
+// Ends `episode` of robot arm-1 as a success naming `steps`.
+absl::StatusOr<EpisodeEndResult> Succeed(PolicyEngine& engine,
+                                         const std::string& episode,
+                                         std::vector<int64_t> steps = {0}) {
+  return engine.EndEpisode(
+      EpisodeEnd{episode, "arm-1", "end-" + episode, true, std::move(steps)});
+}
+
 TEST_F(PolicyEngineTest, MissStagesAndHitsAfterCommitWithTheSameChunk) {
   auto engine = Engine();
+  ASSERT_TRUE(engine->StartEpisode("ep-1", "arm-1", "press").ok());
   auto miss = engine->PredictSync(Input("ep-1", {1, 2, 3, 4}));
   ASSERT_TRUE(miss.ok()) << miss.status();
   EXPECT_FALSE(miss->cache.hit);
@@ -190,7 +204,11 @@ TEST_F(PolicyEngineTest, MissStagesAndHitsAfterCommitWithTheSameChunk) {
   // Pending entries stay invisible until the episode succeeds.
   auto still_miss = engine->PredictSync(Input("ep-2", {1, 2, 3, 4}));
   EXPECT_FALSE(still_miss->cache.hit);
-  ASSERT_TRUE(cache_->Commit(kNs, "ep-1", "").ok());
+  auto end = Succeed(*engine, "ep-1");
+  ASSERT_TRUE(end.ok()) << end.status();
+  EXPECT_EQ(end->cache_entries, 1);
+  EXPECT_EQ(end->counts.steps, 1);  // the cache saw its one lookup
+  EXPECT_EQ(end->counts.hits, 0);
   auto hit = engine->PredictSync(Input("ep-3", {1, 2, 3, 4}));
   ASSERT_TRUE(hit.ok());
   EXPECT_TRUE(hit->cache.hit);
@@ -207,10 +225,10 @@ TEST_F(PolicyEngineTest, NHitZeroReturnsTheCachedFinalChunk) {
   o.n_hit_levels = {0, 1};
   o.default_n_hit = 1;
   auto engine = Engine(o);
+  ASSERT_TRUE(engine->StartEpisode("ep-1", "arm-1", "").ok());
   auto miss = engine->PredictSync(Input("ep-1", {0.5, 0, 0, 0}));
   ASSERT_TRUE(miss.ok());
-  engine->FlushStaging();
-  ASSERT_TRUE(cache_->Commit(kNs, "ep-1", "").ok());
+  ASSERT_TRUE(Succeed(*engine, "ep-1").ok());
   PredictInput in = Input("ep-2", {0.5, 0, 0, 0}, /*seed=*/99);
   in.options.n_hit = 0;
   auto hit = engine->PredictSync(std::move(in));
@@ -240,6 +258,8 @@ TEST_F(PolicyEngineTest, FewerStepsRunTheBaseNfeBaseline) {
 
 TEST_F(PolicyEngineTest, BypassAndReadOnlyNeverStage) {
   auto engine = Engine();
+  ASSERT_TRUE(engine->StartEpisode("ep-1", "arm-1", "").ok());
+  ASSERT_TRUE(engine->StartEpisode("ep-2", "arm-1", "").ok());
   PredictInput bypass = Input("ep-1", {1, 1, 1, 1});
   bypass.options.bypass_cache = true;
   auto a = engine->PredictSync(std::move(bypass));
@@ -289,6 +309,71 @@ TEST_F(PolicyEngineTest, FallsBackToFullNfeWhenTheCacheIsDown) {
   EXPECT_EQ(r->cache.nfe, 10);
   EXPECT_FALSE(r->cache.staged);
   EXPECT_EQ(engine->stats().fallbacks, 1);
+  // Episodes go on without the cache, and say so.
+  auto start = engine->StartEpisode("ep-1", "arm-1", "");
+  ASSERT_TRUE(start.ok()) << start.status();
+  EXPECT_TRUE(start->cache_unavailable);
+  auto end = Succeed(*engine, "ep-1");
+  ASSERT_TRUE(end.ok()) << end.status();
+  EXPECT_TRUE(end->cache_unavailable);
+}
+
+TEST_F(PolicyEngineTest, AnyEngineOnTheCacheServesAnyCallOfAnEpisode) {
+  auto a = Engine();
+  auto b = Engine();  // a second replica on the same cache
+  ASSERT_TRUE(a->StartEpisode("ep-1", "arm-1", "press").ok());
+  auto miss = b->PredictSync(Input("ep-1", {1, 2, 3, 4}));
+  ASSERT_TRUE(miss.ok());
+  ASSERT_TRUE(miss->cache.staged);
+  b->FlushStaging();
+  // a never saw the Predict; the cache knows the episode and its step.
+  auto end = Succeed(*a, "ep-1");
+  ASSERT_TRUE(end.ok()) << end.status();
+  EXPECT_EQ(end->cache_entries, 1);
+  EXPECT_EQ(end->counts.steps, 1);
+  auto hit = a->PredictSync(Input("ep-2", {1, 2, 3, 4}));
+  ASSERT_TRUE(hit.ok());
+  EXPECT_TRUE(hit->cache.hit);
+}
+
+TEST_F(PolicyEngineTest, OnlyTheOwnerStagesAndEndsItsEpisode) {
+  auto engine = Engine();
+  ASSERT_TRUE(engine->StartEpisode("ep-1", "arm-1", "").ok());
+  EXPECT_EQ(engine->StartEpisode("ep-1", "arm-2", "").status().code(),
+            absl::StatusCode::kAlreadyExists);
+  PredictInput other = Input("ep-1", {1, 2, 3, 4});
+  other.robot_id = "arm-2";
+  auto r = engine->PredictSync(std::move(other));
+  ASSERT_TRUE(r.ok());
+  EXPECT_FALSE(r->cache.staged);  // served, but not another robot's chunk
+  engine->FlushStaging();
+  EXPECT_EQ(engine->stats().stage_failures, 0);
+  EXPECT_EQ(cache_->GetStats(kNs)->pending_entries, 0);
+  auto end = engine->EndEpisode(EpisodeEnd{"ep-1", "arm-2", "x", false, {}});
+  EXPECT_EQ(end.status().code(), absl::StatusCode::kPermissionDenied);
+  EXPECT_TRUE(engine->EndEpisode(EpisodeEnd{"ep-1", "arm-1", "y", false, {}})
+                  .ok());
+}
+
+TEST_F(PolicyEngineTest, ADroppedNamespaceIsCreatedAgainWithoutARestart) {
+  auto engine = Engine();
+  ASSERT_TRUE(engine->PredictSync(Input("ep-0", {1, 2, 3, 4})).ok());
+  ASSERT_TRUE(cache_->DropNamespace(kNs).ok());
+  // The first lookup after the drop finds no namespace and falls back...
+  auto during = engine->PredictSync(Input("ep-0", {1, 2, 3, 4}));
+  ASSERT_TRUE(during.ok());
+  EXPECT_TRUE(during->cache.fallback);
+  // ...and the next call binds a new one.
+  auto after = engine->PredictSync(Input("ep-0", {1, 2, 3, 4}));
+  ASSERT_TRUE(after.ok());
+  EXPECT_FALSE(after->cache.fallback);
+  EXPECT_TRUE(cache_->GetNamespace(kNs).ok());
+  ASSERT_TRUE(cache_->DropNamespace(kNs).ok());
+  // StartEpisode rebinds at once.
+  auto start = engine->StartEpisode("ep-1", "arm-1", "");
+  ASSERT_TRUE(start.ok()) << start.status();
+  EXPECT_FALSE(start->cache_unavailable);
+  EXPECT_EQ(cache_->GetEpisode(kNs, "ep-1")->robot_id, "arm-1");
 }
 
 // Runs one Predict per robot, all at once; returns the largest batch seen.

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "actioncache/engine/flow_sampler.h"
+#include "actioncache/engine/policy_engine.h"
 
 namespace actioncache::engine {
 namespace {
@@ -163,6 +164,37 @@ TEST(TorchScriptBackendTest, PrefetchHeadReturnsOnceTheLookupIsDone) {
   m->PrefetchHead(later);  // returns only once notified
   EXPECT_TRUE(later.HasBeenNotified());
   lookup.join();
+}
+
+TEST(TorchScriptBackendTest, OneChangedWeightIsAnotherKeySpace) {
+  auto model = Load(AC_CPP_POLICY);
+  auto again = Load(AC_CPP_POLICY);
+  auto retrained = Load(AC_CPP_POLICY_RETRAINED);  // scale 2.001, not 2
+  ASSERT_TRUE(model && again && retrained);
+  EXPECT_EQ(model->info().weights_digest.size(), 64u);
+  EXPECT_EQ(model->info().weights_digest, again->info().weights_digest);
+  EXPECT_NE(model->info().weights_digest, retrained->info().weights_digest);
+  EXPECT_EQ(model->info().model_name, retrained->info().model_name);
+
+  cache::CacheOptions co;
+  co.db_path = ":memory:";
+  auto cache = cache::OpenLocalCache(co);
+  ASSERT_TRUE(cache.ok());
+  EngineOptions o;
+  o.key_dim = 2;
+  o.density = 0.7;
+  o.n_hit_levels = {1};
+  auto first = PolicyEngine::Create(o, model.get(), cache->get());
+  auto second = PolicyEngine::Create(o, retrained.get(), cache->get());
+  ASSERT_TRUE(first.ok() && second.ok());
+  EXPECT_NE((*first)->fingerprint(), (*second)->fingerprint());
+  // The namespace the first model made refuses the retrained one's calls.
+  PredictInput in;
+  in.episode_id = "ep";
+  in.observation.tensors["state"] = Floats({1, 2, 3}, {3});
+  ASSERT_TRUE((*first)->PredictSync(in).ok());
+  EXPECT_EQ((*second)->PredictSync(in).status().code(),
+            absl::StatusCode::kFailedPrecondition);
 }
 
 TEST(TorchScriptBackendTest, BadFilesAreErrorsNotCrashes) {

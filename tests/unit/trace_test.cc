@@ -12,9 +12,14 @@
 
 #include "actioncache/common/clock.h"
 #include "actioncache/eval/trace_file.h"
+#include "../support/cache_episodes.h"
 
 namespace actioncache::cache {
 namespace {
+
+using ::actioncache::testing::AbortAs;
+using ::actioncache::testing::CommitAs;
+using ::actioncache::testing::StageAs;
 
 constexpr char kNs[] = "pi05";
 constexpr char kFp[] = "fp-1";
@@ -230,12 +235,12 @@ class TracingCacheTest : public ::testing::Test {
 TEST_F(TracingCacheTest, RecordsLookupsAndOnlyCommittedKeys) {
   ASSERT_FALSE(cache_->Lookup(kNs, kFp, AxisKey(0), {})->hit);
   // Staged out of step order, one step restaged: commits in step order.
-  ASSERT_TRUE(cache_->Stage(kNs, kFp, "ep-1", {Entry(1, 1), Entry(0, 5)}).ok());
-  ASSERT_TRUE(cache_->Stage(kNs, kFp, "ep-1", {Entry(0, 0)}).ok());
-  ASSERT_TRUE(cache_->Stage(kNs, kFp, "ep-2", {Entry(0, 2)}).ok());
-  ASSERT_TRUE(cache_->Commit(kNs, "ep-1", "r1").ok());
-  ASSERT_TRUE(cache_->Commit(kNs, "ep-1", "r1")->replayed);
-  ASSERT_TRUE(cache_->Abort(kNs, "ep-2", "").ok());
+  ASSERT_TRUE(StageAs(*cache_, kNs, kFp, "ep-1", {Entry(1, 1), Entry(0, 5)}).ok());
+  ASSERT_TRUE(StageAs(*cache_, kNs, kFp, "ep-1", {Entry(0, 0)}).ok());
+  ASSERT_TRUE(StageAs(*cache_, kNs, kFp, "ep-2", {Entry(0, 2)}).ok());
+  ASSERT_TRUE(CommitAs(*cache_, kNs, "ep-1", "r1").ok());
+  ASSERT_TRUE(CommitAs(*cache_, kNs, "ep-1", "r1")->replayed);
+  ASSERT_TRUE(AbortAs(*cache_, kNs, "ep-2", "").ok());
   std::vector<float> keys = AxisKey(1, 0.5f);
   const std::vector<float> miss = AxisKey(2);
   keys.insert(keys.end(), miss.begin(), miss.end());
@@ -245,7 +250,7 @@ TEST_F(TracingCacheTest, RecordsLookupsAndOnlyCommittedKeys) {
   ASSERT_TRUE(cache_->LookupBatch(kNs, kFp, keys, {}).ok());
   // Refused calls leave no record.
   EXPECT_FALSE(cache_->Lookup(kNs, "other-fp", AxisKey(0), {}).ok());
-  EXPECT_FALSE(cache_->Commit(kNs, "ep-2", "").ok());
+  EXPECT_FALSE(CommitAs(*cache_, kNs, "ep-2", "").ok());
 
   const std::vector<TraceRecord> r = Records();
   ASSERT_EQ(r.size(), 7u);
@@ -268,12 +273,12 @@ TEST_F(TracingCacheTest, RecordsLookupsAndOnlyCommittedKeys) {
 }
 
 TEST_F(TracingCacheTest, ExpiredEpisodeLeavesNoCommit) {
-  ASSERT_TRUE(cache_->Stage(kNs, kFp, "ep-old", {Entry(0, 3)}).ok());
+  ASSERT_TRUE(StageAs(*cache_, kNs, kFp, "ep-old", {Entry(0, 3)}).ok());
   clock_.Advance(absl::Seconds(61));
   ASSERT_EQ(*cache_->ExpirePending(), 1);
-  EXPECT_FALSE(cache_->Commit(kNs, "ep-old", "").ok());
-  ASSERT_TRUE(cache_->Stage(kNs, kFp, "ep-new", {Entry(0, 4)}).ok());
-  ASSERT_TRUE(cache_->Commit(kNs, "ep-new", "").ok());
+  EXPECT_FALSE(CommitAs(*cache_, kNs, "ep-old", "").ok());
+  ASSERT_TRUE(StageAs(*cache_, kNs, kFp, "ep-new", {Entry(0, 4)}).ok());
+  ASSERT_TRUE(CommitAs(*cache_, kNs, "ep-new", "").ok());
   ASSERT_TRUE(cache_->Checkpoint().ok());
   const std::vector<TraceRecord> r = Records();
   ASSERT_EQ(r.size(), 1u);

@@ -1,6 +1,9 @@
 #include "actioncache/cache_grpc/cache_service_impl.h"
 
+#include <algorithm>
+
 #include "absl/strings/str_cat.h"
+#include "absl/time/clock.h"
 #include "actioncache/cache_grpc/proto_convert.h"
 #include "actioncache/common/status_macros.h"
 #include "actioncache/rpc/status.h"
@@ -145,6 +148,8 @@ grpc::ServerUnaryReactor* CacheServiceImpl::LookupBatch(
       return absl::ResourceExhaustedError(
           absl::StrCat("LookupBatch takes 1..", max_keys, " keys"));
     }
+    cache::LookupOptions options = FromProto(req->options());
+    options.steps = FromProto(req->steps());
     ASSIGN_OR_RETURN(cache::NamespaceInfo info,
                      c.GetNamespace(req->namespace_name()));
     std::vector<float> keys;
@@ -156,9 +161,20 @@ grpc::ServerUnaryReactor* CacheServiceImpl::LookupBatch(
     ASSIGN_OR_RETURN(
         std::vector<cache::LookupResult> results,
         c.LookupBatch(req->namespace_name(), req->key_space_fingerprint(), keys,
-                      FromProto(req->options())));
+                      options));
     const std::vector<int64_t> shape = info.config.FullValueShape();
     for (const auto& r : results) ToProto(r, shape, resp->add_results());
+    return absl::OkStatus();
+  });
+}
+
+grpc::ServerUnaryReactor* CacheServiceImpl::OpenEpisode(
+    grpc::CallbackServerContext* ctx, const v1::OpenEpisodeRequest* req,
+    v1::Episode* resp) {
+  return Inline(ctx, [req, resp](cache::Cache& c) -> absl::Status {
+    ASSIGN_OR_RETURN(cache::EpisodeInfo info,
+                     c.OpenEpisode(req->namespace_name(), FromProto(*req)));
+    ToProto(info, resp);
     return absl::OkStatus();
   });
 }
@@ -181,7 +197,8 @@ grpc::ServerUnaryReactor* CacheServiceImpl::Stage(
     }
     ASSIGN_OR_RETURN(int64_t pending,
                      c.Stage(req->namespace_name(), req->key_space_fingerprint(),
-                             req->episode_id(), std::move(entries)));
+                             {req->episode_id(), req->robot_id()},
+                             std::move(entries)));
     resp->set_pending_entries(pending);
     return absl::OkStatus();
   });
@@ -190,14 +207,16 @@ grpc::ServerUnaryReactor* CacheServiceImpl::Stage(
 grpc::ServerUnaryReactor* CacheServiceImpl::Commit(
     grpc::CallbackServerContext* ctx, const v1::CommitRequest* req,
     v1::CommitResponse* resp) {
-  return Offload(ctx, [req, resp](cache::Cache& c) -> absl::Status {
+  const absl::Duration wait = options_.stage_wait;
+  return Offload(ctx, [ctx, req, resp, wait](cache::Cache& c) -> absl::Status {
+    cache::CommitRequest commit = FromProto(*req);
+    // Leave a tenth of the remaining deadline for the commit itself.
+    const absl::Duration left =
+        absl::FromChrono(ctx->deadline()) - absl::Now();
+    commit.stage_wait = std::min(wait, left * 0.9);
     ASSIGN_OR_RETURN(cache::CommitResult r,
-                     c.Commit(req->namespace_name(), req->episode_id(),
-                              req->request_id()));
-    resp->set_committed_entries(r.entry_ids.size());
-    resp->mutable_entry_ids()->Assign(r.entry_ids.begin(), r.entry_ids.end());
-    resp->set_evicted_entries(r.evicted);
-    resp->set_replayed(r.replayed);
+                     c.Commit(req->namespace_name(), commit));
+    ToProto(r, resp);
     return absl::OkStatus();
   });
 }
@@ -207,10 +226,10 @@ grpc::ServerUnaryReactor* CacheServiceImpl::Abort(
     v1::AbortResponse* resp) {
   return Offload(ctx, [req, resp](cache::Cache& c) -> absl::Status {
     ASSIGN_OR_RETURN(cache::AbortResult r,
-                     c.Abort(req->namespace_name(), req->episode_id(),
+                     c.Abort(req->namespace_name(),
+                             {req->episode_id(), req->robot_id()},
                              req->request_id()));
-    resp->set_discarded_entries(r.discarded);
-    resp->set_replayed(r.replayed);
+    ToProto(r, resp);
     return absl::OkStatus();
   });
 }

@@ -98,6 +98,7 @@ void ToProto(const cache::LookupResult& r,
   out->set_entry_id(r.entry_id);
   out->set_similarity(r.similarity);
   out->set_t_hit(r.t_hit);
+  out->set_episode_open(r.episode_open);
   if (!r.value.empty()) {
     rpc::EncodeFloat32(r.value, value_shape, out->mutable_value());
   }
@@ -109,6 +110,7 @@ absl::StatusOr<cache::LookupResult> FromProto(const v1::LookupResponse& p) {
   r.entry_id = p.entry_id();
   r.similarity = p.similarity();
   r.t_hit = p.t_hit();
+  r.episode_open = p.episode_open();
   if (p.has_value()) {
     ASSIGN_OR_RETURN(r.value, rpc::DecodeFloat32("value", p.value()));
   }
@@ -176,6 +178,10 @@ void ToProto(const cache::EpisodeInfo& info, v1::Episode* out) {
   out->set_state(ToProto(info.state));
   out->set_entries(info.entries);
   out->set_request_id(info.request_id);
+  out->set_robot_id(info.robot_id);
+  out->set_task(info.task);
+  out->set_steps(info.counts.steps);
+  out->set_hits(info.counts.hits);
 }
 
 cache::EpisodeInfo FromProto(const v1::Episode& p) {
@@ -184,7 +190,97 @@ cache::EpisodeInfo FromProto(const v1::Episode& p) {
   info.state = FromProto(p.state());
   info.entries = p.entries();
   info.request_id = p.request_id();
+  info.robot_id = p.robot_id();
+  info.task = p.task();
+  info.counts = {p.steps(), p.hits()};
   return info;
+}
+
+cache::EpisodeStart FromProto(const v1::OpenEpisodeRequest& p) {
+  return {p.episode_id(), p.robot_id(), p.task(), p.key_space_fingerprint()};
+}
+
+void ToProto(absl::string_view ns, const cache::EpisodeStart& start,
+             v1::OpenEpisodeRequest* out) {
+  out->set_namespace_name(std::string(ns));
+  out->set_key_space_fingerprint(start.key_space_fingerprint);
+  out->set_episode_id(start.episode_id);
+  out->set_robot_id(start.robot_id);
+  out->set_task(start.task);
+}
+
+cache::CommitRequest FromProto(const v1::CommitRequest& p) {
+  cache::CommitRequest r;
+  r.episode_id = p.episode_id();
+  r.robot_id = p.robot_id();
+  r.request_id = p.request_id();
+  if (p.has_expected_steps()) {
+    const auto& steps = p.expected_steps().steps();
+    r.expected_steps.emplace(steps.begin(), steps.end());
+  }
+  return r;
+}
+
+void ToProto(absl::string_view ns, const cache::CommitRequest& r,
+             v1::CommitRequest* out) {
+  out->set_namespace_name(std::string(ns));
+  out->set_episode_id(r.episode_id);
+  out->set_robot_id(r.robot_id);
+  out->set_request_id(r.request_id);
+  if (r.expected_steps) {
+    out->mutable_expected_steps()->mutable_steps()->Assign(
+        r.expected_steps->begin(), r.expected_steps->end());
+  }
+}
+
+void ToProto(const cache::CommitResult& r, v1::CommitResponse* out) {
+  out->set_committed_entries(r.entry_ids.size());
+  out->mutable_entry_ids()->Assign(r.entry_ids.begin(), r.entry_ids.end());
+  out->set_evicted_entries(r.evicted);
+  out->set_replayed(r.replayed);
+  out->set_discarded_entries(r.discarded);
+  out->set_steps(r.counts.steps);
+  out->set_hits(r.counts.hits);
+}
+
+cache::CommitResult FromProto(const v1::CommitResponse& p) {
+  return cache::CommitResult{{p.entry_ids().begin(), p.entry_ids().end()},
+                             p.evicted_entries(),
+                             p.replayed(),
+                             p.discarded_entries(),
+                             {p.steps(), p.hits()}};
+}
+
+void ToProto(const cache::AbortResult& r, v1::AbortResponse* out) {
+  out->set_discarded_entries(r.discarded);
+  out->set_replayed(r.replayed);
+  out->set_steps(r.counts.steps);
+  out->set_hits(r.counts.hits);
+}
+
+cache::AbortResult FromProto(const v1::AbortResponse& p) {
+  return cache::AbortResult{p.discarded_entries(), p.replayed(),
+                            {p.steps(), p.hits()}};
+}
+
+std::vector<cache::EpisodeStep> FromProto(
+    const google::protobuf::RepeatedPtrField<v1::EpisodeStep>& steps) {
+  std::vector<cache::EpisodeStep> out;
+  out.reserve(steps.size());
+  for (const v1::EpisodeStep& s : steps) {
+    out.push_back({s.episode_id(), s.robot_id(), s.step()});
+  }
+  return out;
+}
+
+void ToProto(const std::vector<cache::EpisodeStep>& steps,
+             v1::LookupBatchRequest* out) {
+  for (const cache::EpisodeStep& s : steps) {
+    v1::EpisodeStep* step = out->add_steps();
+    step->set_episode_id(s.episode_id);
+    step->set_robot_id(s.robot_id);
+    step->set_step(s.step);
+  }
 }
 
 }  // namespace actioncache::cache_grpc

@@ -49,10 +49,17 @@ absl::Status CacheBinding::Check(const cache::NamespaceInfo& existing) const {
   return absl::OkStatus();
 }
 
+void CacheBinding::Invalidate() {
+  absl::MutexLock lock(&mu_);
+  ready_ = false;
+}
+
 absl::Status CacheBinding::Ensure() {
   absl::MutexLock lock(&mu_);
   if (ready_) return absl::OkStatus();
-  if (!permanent_.ok()) return permanent_;
+  if (!mismatch_.ok() && absl::Now() - mismatch_at_ < kRecheck) {
+    return mismatch_;
+  }
   absl::StatusOr<cache::NamespaceInfo> info =
       cache_->CreateNamespace(name_, config_);
   if (info.status().code() == absl::StatusCode::kAlreadyExists) {
@@ -60,9 +67,11 @@ absl::Status CacheBinding::Ensure() {
   }
   if (!info.ok()) return info.status();
   if (absl::Status s = Check(*info); !s.ok()) {
-    permanent_ = s;
+    mismatch_ = s;
+    mismatch_at_ = absl::Now();
     return s;
   }
+  mismatch_ = absl::OkStatus();
   ready_ = true;
   return absl::OkStatus();
 }

@@ -1,6 +1,7 @@
 // The engine's cache namespace (internal): its config derived from the
 // model and the engine options, and a lazy, retrying set-up so a server
-// can start while the cache service is still down.
+// can start while the cache service is still down, and rebinds when the
+// namespace is dropped (and recreated) while it runs.
 //
 // Thread-safety: Ensure may be called from any thread.
 #ifndef ACTIONCACHE_ENGINE_SRC_CACHE_BINDING_H_
@@ -12,6 +13,8 @@
 
 #include "absl/status/status.h"
 #include "absl/synchronization/mutex.h"
+#include "absl/time/clock.h"
+#include "absl/time/time.h"
 #include "actioncache/cache/cache.h"
 #include "actioncache/engine/model.h"
 #include "actioncache/engine/policy_engine.h"
@@ -24,9 +27,19 @@ class CacheBinding {
                std::string fingerprint, cache::Cache* cache);
 
   // OK once the namespace exists with a compatible binding (creating it if
-  // missing). FAILED_PRECONDITION (permanent) if it is bound to another
-  // key space or layout; other errors (cache down) are retried next call.
+  // missing). FAILED_PRECONDITION if it is bound to another key space or
+  // layout, rechecked every kRecheck (an operator may drop and recreate
+  // it); other errors (cache down) are retried next call.
   absl::Status Ensure();
+  // The namespace was not found: the next Ensure creates it again.
+  void Invalidate();
+  // Asks the cache whether the namespace is gone (NOT_FOUND), to tell a
+  // dropped namespace from an unknown episode.
+  bool NamespaceMissing() const {
+    return absl::IsNotFound(cache_->GetNamespace(name_).status());
+  }
+
+  static constexpr absl::Duration kRecheck = absl::Seconds(5);
 
   const std::string& name() const { return name_; }
   const std::string& fingerprint() const { return config_.key_space_fingerprint; }
@@ -48,7 +61,8 @@ class CacheBinding {
 
   absl::Mutex mu_;
   bool ready_ ABSL_GUARDED_BY(mu_) = false;
-  absl::Status permanent_ ABSL_GUARDED_BY(mu_);
+  absl::Status mismatch_ ABSL_GUARDED_BY(mu_);
+  absl::Time mismatch_at_ ABSL_GUARDED_BY(mu_);
 };
 
 }  // namespace actioncache::engine

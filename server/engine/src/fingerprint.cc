@@ -22,7 +22,8 @@ std::string CanonicalKeySpace(const KeySpace& s) {
   return absl::StrCat("actioncache-key-space|v=", kProjectionVersion,
                       "|model=", s.model_name, "|source=", s.key_source,
                       "|D=", p.source_dim, "|d=", p.key_dim, "|p=",
-                      absl::StrFormat("%a", p.density), "|seed=", p.seed);
+                      absl::StrFormat("%a", p.density), "|seed=", p.seed,
+                      "|weights=", s.weights_digest);
 }
 
 std::string KeySpaceFingerprint(const KeySpace& s) {

@@ -11,6 +11,7 @@
 #include "actioncache/engine/fingerprint.h"
 #include "batch_queue.h"
 #include "cache_binding.h"
+#include "episode_calls.h"
 
 namespace actioncache::engine {
 namespace {
@@ -99,10 +100,24 @@ class PolicyEngineImpl final : public PolicyEngine {
     }
   }
 
-  void EpisodeEnded(const std::string& episode_id) override {
-    absl::MutexLock lock(&active_mu_);
-    last_seen_.erase(episode_id);
-    queue_.SetExpected(last_seen_.size());
+  absl::StatusOr<EpisodeStartResult> StartEpisode(
+      const std::string& episode_id, const std::string& robot_id,
+      const std::string& task) override {
+    if (!binding_) return EpisodeStartResult{};
+    return OpenEpisodeInCache(*binding_, episode_id, robot_id, task);
+  }
+
+  absl::StatusOr<EpisodeEndResult> EndEpisode(const EpisodeEnd& end) override {
+    {
+      absl::MutexLock lock(&active_mu_);
+      last_seen_.erase(end.episode_id);
+      queue_.SetExpected(last_seen_.size());
+    }
+    if (!binding_) return EpisodeEndResult{};
+    // This server's stages reach the cache first; the cache waits for
+    // other servers' itself.
+    FlushStaging();
+    return EndEpisodeInCache(*binding_, end, options_.stage_wait);
   }
 
   const std::string& fingerprint() const override { return fingerprint_; }
@@ -221,6 +236,8 @@ absl::Status PolicyEngineImpl::LookupRows(std::vector<Pending>& batch,
     std::vector<float> keys;
     for (size_t i : rows) {
       keys.insert(keys.end(), plans[i].key.begin(), plans[i].key.end());
+      const PredictInput& in = batch[i].in;
+      lo.steps.push_back({in.episode_id, in.robot_id, in.step});
     }
     ASSIGN_OR_RETURN(std::vector<cache::LookupResult> results,
                      binding_->cache()->LookupBatch(binding_->name(),
@@ -270,6 +287,8 @@ std::vector<RowPlan> PolicyEngineImpl::PlanCache(std::vector<Pending>& batch,
   start = absl::Now();
   const absl::Status looked = LookupPrefetching(batch, plans);
   t.lookup_us = Micros(absl::Now() - start);
+  // A namespace dropped while this server runs is created again next time.
+  if (absl::IsNotFound(looked)) binding_->Invalidate();
   if (!looked.ok()) return off();
   return plans;
 }
@@ -308,7 +327,10 @@ std::vector<SampleRequest> PolicyEngineImpl::SampleRequests(
         p.in.options.noise_seed.value_or(SplitMix64::Mix(absl::ToUnixNanos(
             p.received) ^ reinterpret_cast<uintptr_t>(&p)));
     reqs[i] = SampleRequest{0, GaussianNoise(seed, chunk), {}};
-    if (plan.use_cache && !fallback && !p.in.options.read_only_cache) {
+    // Staged only for an open episode of this robot: what the answer's
+    // `staged` promises, the cache will accept.
+    if (plan.use_cache && !fallback && !p.in.options.read_only_cache &&
+        plan.lookup.episode_open) {
       reqs[i].capture_steps = binding_->level_steps();
     }
   }
@@ -397,7 +419,9 @@ void PolicyEngineImpl::Stage(const Pending& p, const RowPlan& plan,
     entry.value.insert(entry.value.end(), level.begin(), level.end());
   }
   // staging_in_flight_ was raised for this entry in RunBatch.
-  stager_->Schedule([this, episode = p.in.episode_id,
+  stager_->Schedule([this,
+                     episode = cache::EpisodeRef{p.in.episode_id,
+                                                 p.in.robot_id},
                      entry = std::move(entry)]() mutable {
     const absl::Status s =
         binding_->cache()
@@ -445,7 +469,8 @@ absl::StatusOr<std::unique_ptr<PolicyEngine>> PolicyEngine::Create(
     }
   }
   std::string fp =
-      KeySpaceFingerprint(KeySpace{info.model_name, "key_source", params});
+      KeySpaceFingerprint(KeySpace{info.model_name, "key_source", params,
+                                   info.weights_digest});
   return std::unique_ptr<PolicyEngine>(new PolicyEngineImpl(
       options, model, cache, std::move(projection), std::move(fp)));
 }

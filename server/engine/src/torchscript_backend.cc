@@ -1,6 +1,7 @@
 // The only engine file that includes LibTorch. Every entry point catches
 // c10::Error (and std::exception) and returns a Status.
 #include "actioncache/engine/torchscript_backend.h"
+#include "actioncache/engine/weights_digest.h"
 
 #include <ATen/Parallel.h>
 #include <dlfcn.h>
@@ -86,6 +87,24 @@ absl::StatusOr<ModelInfo> ReadInfo(const torch::jit::Module& m) {
     }
   }
   return info;
+}
+
+// WeightsDigest of every parameter and buffer, in the module's named
+// order, as contiguous host bytes.
+std::string DigestWeights(const torch::jit::Module& m) {
+  WeightsDigest d;
+  auto add = [&](const std::string& name, const at::Tensor& t) {
+    const at::Tensor host = t.detach().to(at::kCPU).contiguous();
+    const std::vector<int64_t> shape(host.sizes().begin(), host.sizes().end());
+    d.Add(name, c10::toString(host.scalar_type()), shape,
+          absl::string_view(static_cast<const char*>(host.data_ptr()),
+                            host.nbytes()));
+  };
+  for (const auto& p : m.named_parameters(/*recurse=*/true)) add(p.name, p.value);
+  for (const auto& b : m.named_buffers(/*recurse=*/true)) {
+    add("buffer:" + b.name, b.value);
+  }
+  return d.Finish();
 }
 
 // Thread-safety: the module is only read after loading; TorchScript
@@ -381,6 +400,7 @@ absl::StatusOr<std::unique_ptr<ModelBackend>> LoadTorchScriptModel(
     module.eval();
     ASSIGN_OR_RETURN(ModelInfo info, ReadInfo(module));
     info.device = options.device;
+    info.weights_digest = DigestWeights(module);
     backend = std::make_unique<TorchScriptBackend>(std::move(module),
                                                    std::move(info), device);
   } catch (const std::exception& e) {

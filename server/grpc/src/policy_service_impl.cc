@@ -46,14 +46,11 @@ void ToProto(const engine::PredictOutput& out, const engine::ModelInfo& m,
 
 PolicyServiceImpl::PolicyServiceImpl(const PolicyServiceOptions& options,
                                      engine::PolicyEngine* engine,
-                                     cache::Cache* cache,
+                                     bool has_cache,
                                      const engine::ModelInfo& model)
-    : options_(options),
-      engine_(engine),
-      cache_(cache),
+    : engine_(engine),
+      has_cache_(has_cache),
       model_(model),
-      episodes_(&clock_, options.episode_idle_ttl,
-                options.adopt_unknown_episodes),
       pool_(std::max(1, options.io_threads)) {}
 
 absl::Status PolicyServiceImpl::CheckServing(
@@ -67,23 +64,27 @@ absl::Status PolicyServiceImpl::CheckServing(
   return absl::OkStatus();
 }
 
+absl::Status PolicyServiceImpl::Start(const v1::StartEpisodeRequest& req,
+                                      v1::StartEpisodeResponse* resp) {
+  RETURN_IF_ERROR(ValidateId("episode_id", req.episode_id()));
+  RETURN_IF_ERROR(ValidateOptionalId("robot_id", req.robot_id()));
+  if (req.task().size() > kMaxIdLength) {
+    return absl::InvalidArgumentError("task is longer than 128 characters");
+  }
+  ASSIGN_OR_RETURN(
+      engine::EpisodeStartResult r,
+      engine_->StartEpisode(req.episode_id(), req.robot_id(), req.task()));
+  resp->set_model_name(model_.model_name);
+  resp->set_key_space_fingerprint(engine_->fingerprint());
+  resp->set_cache_unavailable(r.cache_unavailable);
+  return absl::OkStatus();
+}
+
 grpc::ServerUnaryReactor* PolicyServiceImpl::StartEpisode(
     grpc::CallbackServerContext* ctx, const v1::StartEpisodeRequest* req,
     v1::StartEpisodeResponse* resp) {
-  auto* reactor = ctx->DefaultReactor();
-  absl::Status s = CheckServing(ctx);
-  if (s.ok()) s = ValidateId("episode_id", req->episode_id());
-  if (s.ok()) s = ValidateOptionalId("robot_id", req->robot_id());
-  if (s.ok() && req->task().size() > kMaxIdLength) {
-    s = absl::InvalidArgumentError("task is longer than 128 characters");
-  }
-  if (s.ok()) s = episodes_.Start(req->episode_id(), req->robot_id(), req->task());
-  if (s.ok()) {
-    resp->set_model_name(model_.model_name);
-    resp->set_key_space_fingerprint(engine_->fingerprint());
-  }
-  reactor->Finish(rpc::ToGrpcStatus(s));
-  return reactor;
+  // Registering with the cache service is an RPC: off gRPC's threads.
+  return Offload(ctx, [this, req, resp] { return Start(*req, resp); });
 }
 
 grpc::ServerUnaryReactor* PolicyServiceImpl::Predict(
@@ -92,7 +93,7 @@ grpc::ServerUnaryReactor* PolicyServiceImpl::Predict(
   auto* reactor = ctx->DefaultReactor();
   absl::Status s = CheckServing(ctx);
   if (s.ok()) s = ValidateId("episode_id", req->episode_id());
-  if (s.ok()) s = episodes_.Touch(req->episode_id());
+  if (s.ok()) s = ValidateOptionalId("robot_id", req->robot_id());
   absl::StatusOr<engine::Observation> obs =
       s.ok() ? DecodeObservation(req->observation()) : s;
   if (!obs.ok()) {
@@ -101,17 +102,14 @@ grpc::ServerUnaryReactor* PolicyServiceImpl::Predict(
   }
   engine::PredictInput in;
   in.episode_id = req->episode_id();
+  in.robot_id = req->robot_id();
   in.step = req->step();
   in.observation = std::move(*obs);
   in.options = FromProto(req->options());
   in.deadline = absl::FromChrono(ctx->deadline());
-  engine_->Predict(std::move(in), [this, reactor, resp, episode =
-                                       req->episode_id()](
+  engine_->Predict(std::move(in), [this, reactor, resp](
                                       absl::StatusOr<engine::PredictOutput> r) {
-    if (r.ok()) {
-      ToProto(*r, model_, resp);
-      episodes_.RecordStep(episode, r->cache.hit);
-    }
+    if (r.ok()) ToProto(*r, model_, resp);
     reactor->Finish(rpc::ToGrpcStatus(r.status()));
   });
   return reactor;
@@ -120,61 +118,47 @@ grpc::ServerUnaryReactor* PolicyServiceImpl::Predict(
 absl::Status PolicyServiceImpl::End(const v1::EndEpisodeRequest& req,
                                     v1::EndEpisodeResponse* resp) {
   RETURN_IF_ERROR(ValidateId("episode_id", req.episode_id()));
+  RETURN_IF_ERROR(ValidateOptionalId("robot_id", req.robot_id()));
   RETURN_IF_ERROR(ValidateOptionalId("request_id", req.request_id()));
   const v1::EpisodeOutcome outcome = req.outcome();
   if (outcome == v1::EPISODE_OUTCOME_UNSPECIFIED || outcome < 0 ||
       outcome > v1::EPISODE_OUTCOME_ABORTED) {
     return absl::InvalidArgumentError("outcome must be set");
   }
-  absl::StatusOr<EpisodeRecord> record =
-      episodes_.End(req.episode_id(), req.robot_id());
-  if (record.ok()) engine_->EpisodeEnded(req.episode_id());
-  const bool known = record.ok();
-  if (!known && record.status().code() != absl::StatusCode::kNotFound) {
-    return record.status();
+  if (req.staged_steps_size() > kMaxStagedSteps) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("at most ", kMaxStagedSteps, " staged_steps"));
   }
-  if (known) {
-    resp->set_steps(record->steps);
-    resp->set_hits(record->hits);
-  }
-  if (!cache_) return known ? absl::OkStatus() : record.status();
-  // Entries this episode staged must reach the cache before its outcome.
-  engine_->FlushStaging();
-  const std::string& ns = engine_->options().cache_namespace;
-  absl::Status s;
-  if (outcome == v1::EPISODE_OUTCOME_SUCCESS) {
-    absl::StatusOr<cache::CommitResult> c =
-        cache_->Commit(ns, req.episode_id(), req.request_id());
-    if (c.ok()) resp->set_cache_entries(c->entry_ids.size());
-    s = c.status();
-  } else {
-    absl::StatusOr<cache::AbortResult> a =
-        cache_->Abort(ns, req.episode_id(), req.request_id());
-    if (a.ok()) resp->set_cache_entries(a->discarded);
-    s = a.status();
-  }
-  // Nothing staged (every step hit, or bypassed): nothing to commit.
-  if (s.code() == absl::StatusCode::kNotFound) {
-    return known ? absl::OkStatus() : record.status();
-  }
-  if (s.code() == absl::StatusCode::kUnavailable ||
-      s.code() == absl::StatusCode::kDeadlineExceeded) {
-    resp->set_cache_unavailable(true);
-    return absl::OkStatus();
-  }
-  return s;
+  engine::EpisodeEnd end;
+  end.episode_id = req.episode_id();
+  end.robot_id = req.robot_id();
+  end.request_id = req.request_id();
+  end.success = outcome == v1::EPISODE_OUTCOME_SUCCESS;
+  end.staged_steps.assign(req.staged_steps().begin(), req.staged_steps().end());
+  ASSIGN_OR_RETURN(engine::EpisodeEndResult r, engine_->EndEpisode(end));
+  resp->set_cache_entries(r.cache_entries);
+  resp->set_steps(r.counts.steps);
+  resp->set_hits(r.counts.hits);
+  resp->set_cache_unavailable(r.cache_unavailable);
+  return absl::OkStatus();
 }
 
 grpc::ServerUnaryReactor* PolicyServiceImpl::EndEpisode(
     grpc::CallbackServerContext* ctx, const v1::EndEpisodeRequest* req,
     v1::EndEpisodeResponse* resp) {
+  // Waits on the cache's durable commit: off gRPC's threads.
+  return Offload(ctx, [this, req, resp] { return End(*req, resp); });
+}
+
+grpc::ServerUnaryReactor* PolicyServiceImpl::Offload(
+    grpc::CallbackServerContext* ctx, std::function<absl::Status()> fn) {
   auto* reactor = ctx->DefaultReactor();
   if (absl::Status s = CheckServing(ctx); !s.ok()) {
     reactor->Finish(rpc::ToGrpcStatus(s));
     return reactor;
   }
-  pool_.Schedule([this, reactor, req, resp] {
-    reactor->Finish(rpc::ToGrpcStatus(End(*req, resp)));
+  pool_.Schedule([reactor, fn = std::move(fn)] {
+    reactor->Finish(rpc::ToGrpcStatus(fn()));
   });
   return reactor;
 }
@@ -196,7 +180,7 @@ grpc::ServerUnaryReactor* PolicyServiceImpl::GetPolicyInfo(
     out->mutable_shape()->Assign(spec.shape.begin(), spec.shape.end());
     out->set_is_image(spec.is_image());
   }
-  resp->set_cache_namespace(cache_ ? o.cache_namespace : "");
+  resp->set_cache_namespace(has_cache_ ? o.cache_namespace : "");
   resp->set_key_space_fingerprint(engine_->fingerprint());
   resp->set_key_source_dim(model_.key_source_dim);
   resp->set_key_dim(o.key_dim);

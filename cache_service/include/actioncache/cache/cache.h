@@ -6,11 +6,16 @@
 //   ASSIGN_OR_RETURN(std::unique_ptr<Cache> cache, OpenLocalCache(options));
 //   cache->CreateNamespace("pi05", config);
 //   auto r = cache->Lookup("pi05", fingerprint, key, LookupOptions{});
-//   cache->Stage("pi05", fingerprint, "episode-17", {{step, key, value}});
-//   cache->Commit("pi05", "episode-17", "request-1");   // robot succeeded
+//   cache->OpenEpisode("pi05", {"episode-17", "arm-3", "press_button", fingerprint});
+//   cache->Stage("pi05", fingerprint, {"episode-17", "arm-3"}, {{step, key, value}});
+//   CommitRequest commit{"episode-17", "arm-3", "request-1"};
+//   commit.expected_steps = {{step}};                  // what the robot was told
+//   cache->Commit("pi05", commit);                      // robot succeeded
 //
 // Lookup is an exact cosine top-1 search over committed entries; a hit is
-// similarity >= T_hit. Staged entries stay invisible until their episode
+// similarity >= T_hit. Episodes are the cache's: OpenEpisode records the
+// owner robot, and Stage, Commit and Abort for anyone else are
+// PERMISSION_DENIED. Staged entries stay invisible until their episode
 // commits, all at once and durably; Abort discards them; untouched pending
 // buffers expire after a TTL. The same interface is served over gRPC by
 // cache_service and can be implemented by a remote or sharded client.
@@ -59,16 +64,21 @@ class Cache {
       absl::string_view ns, absl::string_view fingerprint,
       absl::Span<const float> keys, const LookupOptions& options) = 0;
 
-  // Returns the episode's pending entry count after staging.
+  // Registers an episode and its owner. Idempotent for the same robot;
+  // ALREADY_EXISTS for another; FAILED_PRECONDITION once it has ended or
+  // for another key space.
+  virtual absl::StatusOr<EpisodeInfo> OpenEpisode(absl::string_view ns,
+                                                  const EpisodeStart& start) = 0;
+  // Returns the episode's pending entry count after staging. NOT_FOUND for
+  // an episode never opened; PERMISSION_DENIED for another robot's.
   virtual absl::StatusOr<int64_t> Stage(absl::string_view ns,
                                         absl::string_view fingerprint,
-                                        absl::string_view episode_id,
+                                        const EpisodeRef& episode,
                                         std::vector<StagedEntry> entries) = 0;
   virtual absl::StatusOr<CommitResult> Commit(absl::string_view ns,
-                                              absl::string_view episode_id,
-                                              absl::string_view request_id) = 0;
+                                              const CommitRequest& request) = 0;
   virtual absl::StatusOr<AbortResult> Abort(absl::string_view ns,
-                                            absl::string_view episode_id,
+                                            const EpisodeRef& episode,
                                             absl::string_view request_id) = 0;
   virtual absl::StatusOr<EpisodeInfo> GetEpisode(
       absl::string_view ns, absl::string_view episode_id) = 0;

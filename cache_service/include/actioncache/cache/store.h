@@ -42,6 +42,10 @@ struct EpisodeRecord {
   int64_t evicted = 0;             // evictions the commit caused
   int64_t discarded = 0;           // entries an abort or expiry dropped
   absl::Time decided_at;
+  // Kept in memory for replays; not stored, so empty after a restart.
+  std::string robot_id;
+  std::string task;
+  EpisodeCounts counts;
 };
 
 // Counters that survive restarts, updated in the same transaction as the

@@ -56,11 +56,21 @@ struct NamespaceInfo {
   int64_t create_time_unix = 0;
 };
 
+// The episode step a lookup serves. The cache counts it in the episode's
+// steps and hits when `robot_id` is the episode's owner.
+struct EpisodeStep {
+  std::string episode_id;
+  std::string robot_id;
+  int64_t step = 0;
+};
+
 struct LookupOptions {
   std::optional<float> t_hit;  // unset: the namespace's default_t_hit
   bool read_only = false;      // no policy-metadata update on a hit
   bool prefill = false;        // T_hit = 1: always a miss, nothing updated
   bool with_value = true;      // copy the value out on a hit
+  // Empty, or one per key of a LookupBatch, in key order.
+  std::vector<EpisodeStep> steps;
 };
 
 struct LookupResult {
@@ -69,6 +79,9 @@ struct LookupResult {
   float similarity = -1.0f;   // cosine similarity to it
   float t_hit = 0.0f;         // threshold the decision used
   std::vector<float> value;   // on a hit with with_value
+  // With LookupOptions::steps: the step's episode is open and owned by
+  // its robot, so a chunk made for it may be staged.
+  bool episode_open = false;
 };
 
 struct StagedEntry {
@@ -77,15 +90,52 @@ struct StagedEntry {
   std::vector<float> value;   // NamespaceConfig::ValueSize() floats
 };
 
+// What OpenEpisode registers: the episode's owner, task and key space.
+struct EpisodeStart {
+  std::string episode_id;
+  std::string robot_id;  // the owner; empty: anonymous
+  std::string task;
+  std::string key_space_fingerprint;
+};
+
+// The episode a Stage or Abort acts on, and the robot it acts for.
+struct EpisodeRef {
+  std::string episode_id;
+  std::string robot_id;
+};
+
+struct CommitRequest {
+  std::string episode_id;
+  std::string robot_id;
+  std::string request_id;  // idempotency key; may be empty
+  // The staged steps the robot was told about; the commit is exactly
+  // these, and pending entries of other steps are discarded. Unset: every
+  // pending entry (a single writer that saw each of its Stages answered).
+  std::optional<std::vector<int64_t>> expected_steps;
+  // How long to wait for expected steps whose Stage has not arrived yet
+  // (in flight from another policy server). Past it: ABORTED, nothing
+  // applied, the episode stays pending.
+  absl::Duration stage_wait = absl::ZeroDuration();
+};
+
+// Per-episode counts the cache keeps from tagged lookups (EpisodeStep).
+struct EpisodeCounts {
+  int64_t steps = 0;  // distinct steps looked up
+  int64_t hits = 0;
+};
+
 struct CommitResult {
   std::vector<EntryId> entry_ids;  // in step order
   int64_t evicted = 0;
   bool replayed = false;
+  int64_t discarded = 0;  // pending entries not named by expected_steps
+  EpisodeCounts counts;
 };
 
 struct AbortResult {
   int64_t discarded = 0;
   bool replayed = false;
+  EpisodeCounts counts;
 };
 
 enum class EpisodeState { kPending, kCommitted, kAborted, kExpired };
@@ -95,6 +145,9 @@ struct EpisodeInfo {
   EpisodeState state = EpisodeState::kPending;
   int64_t entries = 0;
   std::string request_id;
+  std::string robot_id;
+  std::string task;
+  EpisodeCounts counts;
 };
 
 struct NamespaceStats {

@@ -10,6 +10,12 @@
 //   }
 //   policy.EndEpisode("arm3-ep17", "arm3", v1::EPISODE_OUTCOME_SUCCESS);
 //
+// The client remembers, per episode it started, the robot (sent with each
+// Predict) and the steps whose answers said cache.staged (sent with
+// EndEpisode, so exactly those commit). A loop that spreads one episode's
+// calls over several clients passes the requests itself (the overloads
+// taking a v1 request), as the server keeps no episode state either.
+//
 // Every call has a deadline. StartEpisode, EndEpisode and GetPolicyInfo
 // are idempotent and retried on UNAVAILABLE (EndEpisode with one request
 // id across attempts); Predict is not retried by default: a late action
@@ -21,7 +27,10 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
+#include "absl/container/flat_hash_map.h"
+#include "absl/synchronization/mutex.h"
 #include "absl/status/statusor.h"
 #include "absl/time/time.h"
 #include "actioncache/client/channel.h"
@@ -53,9 +62,24 @@ class PolicyClient {
       v1::EpisodeOutcome outcome, std::string request_id = "");
   absl::StatusOr<v1::PolicyInfo> GetPolicyInfo();
 
+  // The requests as given: nothing remembered or filled in.
+  absl::StatusOr<v1::PredictResponse> Predict(const v1::PredictRequest& req);
+  absl::StatusOr<v1::EndEpisodeResponse> EndEpisode(
+      const v1::EndEpisodeRequest& req);
+
+  // A fresh request id for EndEpisode: the episode's id and a random part.
+  static std::string NewRequestId(const std::string& episode_id);
+
  private:
+  struct Open {
+    std::string robot_id;
+    std::vector<int64_t> staged_steps;
+  };
+
   const PolicyClientOptions options_;
   std::unique_ptr<v1::PolicyService::Stub> stub_;
+  absl::Mutex mu_;
+  absl::flat_hash_map<std::string, Open> open_ ABSL_GUARDED_BY(mu_);
 };
 
 }  // namespace actioncache::client

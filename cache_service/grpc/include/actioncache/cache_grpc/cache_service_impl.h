@@ -21,6 +21,7 @@
 #include <memory>
 
 #include "absl/status/status.h"
+#include "absl/time/time.h"
 #include "actioncache/cache/cache.h"
 #include "actioncache/common/thread_pool.h"
 #include "actioncache/v1/cache_service.grpc.pb.h"
@@ -31,9 +32,15 @@ struct CacheServiceOptions {
   // Workers for calls that wait on the store (Commit, Abort and namespace
   // changes). More lets more episodes commit concurrently; the
   // store serialises transactions anyway.
-  int io_threads = 4;
+  // A Commit waiting for stages still in flight holds one worker.
+  int io_threads = 8;
   // Most keys one LookupBatch may carry.
   int max_batch_keys = 4096;
+  // How long a Commit naming expected steps waits for those whose Stage has
+  // not arrived yet (in flight from another policy server), within the
+  // call's deadline. Longer rides out a slower replica; shorter answers a
+  // robot whose stages were lost (a replica died) sooner.
+  absl::Duration stage_wait = absl::Seconds(2);
 };
 
 class CacheServiceImpl final : public v1::CacheService::CallbackService {
@@ -67,6 +74,9 @@ class CacheServiceImpl final : public v1::CacheService::CallbackService {
   grpc::ServerUnaryReactor* LookupBatch(grpc::CallbackServerContext* ctx,
                                         const v1::LookupBatchRequest* req,
                                         v1::LookupBatchResponse* resp) override;
+  grpc::ServerUnaryReactor* OpenEpisode(grpc::CallbackServerContext* ctx,
+                                        const v1::OpenEpisodeRequest* req,
+                                        v1::Episode* resp) override;
   grpc::ServerUnaryReactor* Stage(grpc::CallbackServerContext* ctx,
                                   const v1::StageRequest* req,
                                   v1::StageResponse* resp) override;

@@ -3,6 +3,7 @@
 #define ACTIONCACHE_CACHE_GRPC_PROTO_CONVERT_H_
 
 #include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
 #include "actioncache/cache/types.h"
 #include "actioncache/v1/cache_service.pb.h"
 
@@ -24,6 +25,23 @@ void ToProto(const cache::NamespaceStats& stats, v1::NamespaceStats* out);
 cache::NamespaceStats FromProto(const v1::NamespaceStats& proto);
 void ToProto(const cache::EpisodeInfo& info, v1::Episode* out);
 cache::EpisodeInfo FromProto(const v1::Episode& proto);
+
+// Episodes: open, commit, abort and the lookups' episode steps.
+cache::EpisodeStart FromProto(const v1::OpenEpisodeRequest& proto);
+void ToProto(absl::string_view ns, const cache::EpisodeStart& start,
+             v1::OpenEpisodeRequest* out);
+// The stage wait is the service's to set, not the wire's.
+cache::CommitRequest FromProto(const v1::CommitRequest& proto);
+void ToProto(absl::string_view ns, const cache::CommitRequest& request,
+             v1::CommitRequest* out);
+void ToProto(const cache::CommitResult& result, v1::CommitResponse* out);
+cache::CommitResult FromProto(const v1::CommitResponse& proto);
+void ToProto(const cache::AbortResult& result, v1::AbortResponse* out);
+cache::AbortResult FromProto(const v1::AbortResponse& proto);
+std::vector<cache::EpisodeStep> FromProto(
+    const google::protobuf::RepeatedPtrField<v1::EpisodeStep>& steps);
+void ToProto(const std::vector<cache::EpisodeStep>& steps,
+             v1::LookupBatchRequest* out);
 
 cache::PolicyKind FromProto(v1::ReplacementPolicy policy);
 v1::ReplacementPolicy ToProto(cache::PolicyKind kind);

@@ -4,7 +4,10 @@
 // Canonical text (every field, in this order; p as a C99 hex float so it
 // is exact):
 //   "actioncache-key-space|v=<version>|model=<model_name>|source=<source>"
-//   "|D=<D>|d=<d>|p=<p as %a>|seed=<seed>"
+//   "|D=<D>|d=<d>|p=<p as %a>|seed=<seed>|weights=<weights digest>"
+// The weights digest (WeightsDigest, SHA-256 of the parameters and
+// buffers) ties the key space to the weights: a retrained model with the
+// same name gets another fingerprint.
 // Fingerprint = 32 lowercase hex digits: FNV-1a 64 of the text, then FNV-1a
 // 64 of the text followed by "#2".
 #ifndef ACTIONCACHE_ENGINE_FINGERPRINT_H_
@@ -24,6 +27,7 @@ struct KeySpace {
   std::string model_name;
   std::string key_source = "key_source";  // the encode() output keyed on
   ProjectionParams projection;
+  std::string weights_digest;  // ModelInfo::weights_digest
 };
 
 std::string CanonicalKeySpace(const KeySpace& space);

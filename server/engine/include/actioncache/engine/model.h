@@ -50,6 +50,9 @@ struct ModelInfo {
   std::vector<TensorSpec> observation_spec;
   int64_t key_source_dim = 0;  // D, measured by a warm-up encode
   std::string device;          // "cpu" or "cuda:N"
+  // WeightsDigest of the parameters and buffers (part of the key space);
+  // empty for a backend without weights.
+  std::string weights_digest;
 
   int chunk_size() const { return action_horizon * action_dim; }
 };

@@ -8,6 +8,11 @@
 //               -> answer every request -> stage the misses' captured
 //                  chunks in the background
 //
+// Episodes belong to the cache, not to the engine: StartEpisode registers
+// one (and its owner robot) there, each lookup tells the cache the step it
+// serves, and EndEpisode commits exactly the staged steps the robot names,
+// or aborts. The engine keeps no episode state another replica would need.
+//
 // The cache is any cache::Cache: the embedded library or a RemoteCache.
 // When the cache fails or is slow (its own deadline), the batch runs at
 // full NFE and each answer says fallback = true; nothing is staged.
@@ -61,6 +66,10 @@ struct EngineOptions {
   // Pays where other busy processes share the cores and evict them (the
   // simulated fleet); costs a thread hand-off per lookup where not.
   bool prefetch_head = false;
+  // How long a commit waits for staged steps still in flight (from this or
+  // another server). Used by an embedded cache; a cache_service applies
+  // its own --stage_wait_ms.
+  absl::Duration stage_wait = absl::Seconds(2);
 };
 
 struct PredictOptions {
@@ -73,6 +82,7 @@ struct PredictOptions {
 
 struct PredictInput {
   std::string episode_id;
+  std::string robot_id;  // staged and counted only if the episode's owner
   int64_t step = 0;
   Observation observation;
   PredictOptions options;
@@ -105,6 +115,28 @@ struct PredictOutput {
   Timing timing;
 };
 
+struct EpisodeStartResult {
+  // The cache could not register the episode; it runs without the cache.
+  bool cache_unavailable = false;
+};
+
+struct EpisodeEnd {
+  std::string episode_id;
+  std::string robot_id;
+  std::string request_id;  // idempotency key of the commit or abort
+  bool success = false;    // commit (true) or abort
+  // Success: the steps whose answers said staged; exactly these commit.
+  std::vector<int64_t> staged_steps;
+};
+
+struct EpisodeEndResult {
+  int64_t cache_entries = 0;  // committed (success) or discarded
+  cache::EpisodeCounts counts;
+  // The cache was unreachable: the outcome was not applied, and the
+  // episode expires there.
+  bool cache_unavailable = false;
+};
+
 struct EngineStats {
   int64_t predictions = 0, hits = 0, misses = 0, fallbacks = 0, staged = 0,
           stage_failures = 0, batches = 0;
@@ -126,8 +158,15 @@ class PolicyEngine {
   // Blocking convenience wrapper around Predict.
   absl::StatusOr<PredictOutput> PredictSync(PredictInput input);
 
-  // The episode will send no more Predicts: batches stop waiting for it.
-  virtual void EpisodeEnded(const std::string& episode_id) = 0;
+  // Registers the episode with the cache (no-op without one). ALREADY_
+  // EXISTS for an id another robot started; cache trouble is not an error.
+  virtual absl::StatusOr<EpisodeStartResult> StartEpisode(
+      const std::string& episode_id, const std::string& robot_id,
+      const std::string& task) = 0;
+  // Ends the episode: batches stop waiting for it, and the cache commits
+  // (success) or aborts it. Blocks on the cache's durable commit.
+  virtual absl::StatusOr<EpisodeEndResult> EndEpisode(
+      const EpisodeEnd& end) = 0;
 
   virtual const std::string& fingerprint() const = 0;
   // N in force: EngineOptions::num_steps, or the model's.

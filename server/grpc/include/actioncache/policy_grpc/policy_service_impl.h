@@ -1,40 +1,40 @@
 // actioncache.v1.PolicyService over a PolicyEngine: the RPC edge of the
-// policy server. Decodes and checks the wire format, keeps the episode
-// table, forwards EndEpisode to the cache (commit on success, abort
-// otherwise), and converts absl::Status once (rpc::ToGrpcStatus).
+// policy server. Decodes and checks the wire format, hands every call to
+// the engine (which talks to the cache: episodes live there, so any
+// replica serves any call), and converts absl::Status once
+// (rpc::ToGrpcStatus). It keeps no per-episode state.
 //
 // Thread-safety: all methods are safe to call concurrently.
 #ifndef ACTIONCACHE_POLICY_GRPC_POLICY_SERVICE_IMPL_H_
 #define ACTIONCACHE_POLICY_GRPC_POLICY_SERVICE_IMPL_H_
 
 #include <atomic>
+#include <functional>
 #include <memory>
 
-#include "actioncache/cache/cache.h"
 #include "actioncache/common/thread_pool.h"
 #include "actioncache/engine/policy_engine.h"
-#include "actioncache/policy_grpc/episode_table.h"
 #include "actioncache/v1/policy_service.grpc.pb.h"
 
 namespace actioncache::policy_grpc {
 
 struct PolicyServiceOptions {
-  // See EpisodeTable.
-  bool adopt_unknown_episodes = false;
-  absl::Duration episode_idle_ttl = absl::Hours(1);
-  // Workers for EndEpisode, which waits on the cache's durable commit.
-  int io_threads = 4;
+  // Workers for StartEpisode and EndEpisode, which wait on the cache
+  // service (EndEpisode on its durable commit and on stages in flight).
+  int io_threads = 8;
 };
+
+// Most staged_steps one EndEpisode may name.
+inline constexpr int kMaxStagedSteps = 1 << 16;
 
 class PolicyServiceImpl final : public v1::PolicyService::CallbackService {
  public:
-  // `engine` and `cache` (may be null) are not owned.
+  // `engine` is not owned; `has_cache` says whether it runs with a cache.
   PolicyServiceImpl(const PolicyServiceOptions& options,
-                    engine::PolicyEngine* engine, cache::Cache* cache,
+                    engine::PolicyEngine* engine, bool has_cache,
                     const engine::ModelInfo& model);
 
   void StartDraining() { draining_.store(true); }
-  EpisodeTable& episodes() { return episodes_; }
 
   grpc::ServerUnaryReactor* StartEpisode(
       grpc::CallbackServerContext* ctx, const v1::StartEpisodeRequest* req,
@@ -51,15 +51,17 @@ class PolicyServiceImpl final : public v1::PolicyService::CallbackService {
 
  private:
   absl::Status CheckServing(grpc::CallbackServerContext* ctx) const;
+  // Runs `fn` on pool_ and finishes the call with its status.
+  grpc::ServerUnaryReactor* Offload(grpc::CallbackServerContext* ctx,
+                                    std::function<absl::Status()> fn);
+  absl::Status Start(const v1::StartEpisodeRequest& req,
+                     v1::StartEpisodeResponse* resp);
   absl::Status End(const v1::EndEpisodeRequest& req,
                    v1::EndEpisodeResponse* resp);
 
-  const PolicyServiceOptions options_;
   engine::PolicyEngine* const engine_;
-  cache::Cache* const cache_;
+  const bool has_cache_;
   const engine::ModelInfo model_;
-  RealClock clock_;
-  EpisodeTable episodes_;
   std::atomic<bool> draining_{false};
   ThreadPool pool_;
 };
