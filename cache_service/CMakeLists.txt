@@ -33,7 +33,7 @@ target_link_libraries(ac_cache
 if(ACTIONCACHE_BUILD_SERVICES)
   add_subdirectory(grpc)
   add_executable(cache_service main.cc)
-  target_link_libraries(cache_service PRIVATE ac_cache_grpc ac_rpc
+  target_link_libraries(cache_service PRIVATE ac_cache_grpc ac_rpc ac_rpc_flags
     absl::flags absl::flags_parse absl::flags_usage absl::flags_usage_internal spdlog::spdlog)
 endif()
 

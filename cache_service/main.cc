@@ -10,6 +10,7 @@
 #include "actioncache/cache/cache.h"
 #include "actioncache/cache/trace.h"
 #include "actioncache/cache_grpc/cache_service_impl.h"
+#include "actioncache/rpc/auth_flags.h"
 #include "actioncache/rpc/server_runner.h"
 
 ABSL_FLAG(std::string, listen, "127.0.0.1:50052",
@@ -112,7 +113,6 @@ int Serve() {
   service_options.stage_wait =
       absl::Milliseconds(absl::GetFlag(FLAGS_stage_wait_ms));
   service_options.max_batch_keys = absl::GetFlag(FLAGS_max_batch_keys);
-  actioncache::cache_grpc::CacheServiceImpl service(service_options);
 
   actioncache::rpc::ServerOptions server_options;
   server_options.listen = absl::GetFlag(FLAGS_listen);
@@ -120,6 +120,14 @@ int Serve() {
   server_options.max_message_bytes = absl::GetFlag(FLAGS_max_message_bytes);
   server_options.drain_grace = absl::Milliseconds(absl::GetFlag(FLAGS_drain_grace_ms));
   server_options.health_service = "actioncache.v1.CacheService";
+  auto auth = actioncache::rpc::SetUpAuth(
+      actioncache::rpc::AuthOptionsFromFlags(), &server_options);
+  if (!auth.ok()) {
+    spdlog::critical("{}", auth.status().ToString());
+    return 1;
+  }
+  service_options.auth = auth->get();
+  actioncache::cache_grpc::CacheServiceImpl service(service_options);
   auto runner = actioncache::rpc::ServerRunner::Start(server_options, {&service});
   if (!runner.ok()) {
     spdlog::critical("{}", runner.status().ToString());

@@ -6,6 +6,7 @@
 
 #include "absl/flags/flag.h"
 #include "actioncache/common/program_flags.h"
+#include "actioncache/common/status_macros.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
@@ -21,6 +22,15 @@ ABSL_FLAG(std::string, policy_target, "127.0.0.1:50051",
 ABSL_FLAG(uint64_t, seed, 1,
           "predict, lookup, stage: seed of the synthetic inputs");
 ABSL_FLAG(int64_t, timeout_ms, 5000, "deadline of each call");
+ABSL_FLAG(std::string, tls_ca, "",
+          "TLS: PEM file of the CA of the server's certificate (both targets)");
+ABSL_FLAG(std::string, tls_cert, "",
+          "mutual TLS: PEM file of this client's certificate");
+ABSL_FLAG(std::string, tls_key, "", "mutual TLS: PEM file of its key");
+ABSL_FLAG(std::string, tls_server_name, "",
+          "name the server's certificate carries, if not the target's host");
+ABSL_FLAG(std::string, bearer_token_file, "",
+          "file holding the bearer token to send with every call");
 ABSL_FLAG(std::string, robot, "",
           "episode-open, stage, commit, abort, predict: the robot the "
           "episode is for");
@@ -107,10 +117,16 @@ client::SessionOptions SessionFromFlags() {
 absl::Status Run(const std::string& verb, std::vector<std::string> args) {
   client::RemoteCacheOptions o;
   o.channel.target = absl::GetFlag(FLAGS_target);
+  o.channel.tls_server_name = absl::GetFlag(FLAGS_tls_server_name);
+  RETURN_IF_ERROR(client::LoadCredentialFiles(
+      {absl::GetFlag(FLAGS_tls_ca), absl::GetFlag(FLAGS_tls_cert),
+       absl::GetFlag(FLAGS_tls_key), absl::GetFlag(FLAGS_bearer_token_file)},
+      &o.channel));
   o.timeout = absl::Milliseconds(absl::GetFlag(FLAGS_timeout_ms));
   o.lookup_timeout = o.timeout;
   if (client::IsPolicyCommand(verb)) {
     client::PolicyClientOptions po;
+    po.channel = o.channel;
     po.channel.target = absl::GetFlag(FLAGS_policy_target);
     po.timeout = o.timeout;
     po.predict_timeout = o.timeout;

@@ -15,6 +15,8 @@
 #include "actioncache/engine/policy_engine.h"
 #include "actioncache/engine/torchscript_backend.h"
 #include "actioncache/policy_grpc/policy_service_impl.h"
+#include "actioncache/common/status_macros.h"
+#include "actioncache/rpc/auth_flags.h"
 #include "actioncache/rpc/server_runner.h"
 
 ABSL_FLAG(std::string, listen, "127.0.0.1:50051",
@@ -32,6 +34,18 @@ ABSL_FLAG(std::string, cache, "127.0.0.1:50052",
 ABSL_FLAG(std::string, cache_db, "policy_cache.db",
           "SQLite file of the embedded cache");
 ABSL_FLAG(std::string, cache_namespace, "default", "cache namespace to use");
+ABSL_FLAG(std::string, cache_tls_ca, "",
+          "TLS to the cache service: PEM file of the CA of its certificate");
+ABSL_FLAG(std::string, cache_tls_cert, "",
+          "mutual TLS to the cache service: this server's client certificate "
+          "(PEM, O=policy_server)");
+ABSL_FLAG(std::string, cache_tls_key, "",
+          "mutual TLS to the cache service: the client certificate's key");
+ABSL_FLAG(std::string, cache_tls_server_name, "",
+          "name the cache service's certificate carries, if not --cache's host");
+ABSL_FLAG(std::string, cache_bearer_token_file, "",
+          "file holding the bearer token this server sends to the cache "
+          "service (a policy_server token of its --token_file)");
 ABSL_FLAG(int64_t, lookup_timeout_ms, 20,
           "deadline of a cache lookup; past it Predict runs at full NFE");
 ABSL_FLAG(int32_t, key_dim, 500, "key dimension d");
@@ -117,6 +131,12 @@ absl::StatusOr<CacheHandle> OpenCache() {
   }
   actioncache::client::RemoteCacheOptions o;
   o.channel.target = where;
+  o.channel.tls_server_name = absl::GetFlag(FLAGS_cache_tls_server_name);
+  actioncache::client::CredentialFiles files{
+      absl::GetFlag(FLAGS_cache_tls_ca), absl::GetFlag(FLAGS_cache_tls_cert),
+      absl::GetFlag(FLAGS_cache_tls_key),
+      absl::GetFlag(FLAGS_cache_bearer_token_file)};
+  RETURN_IF_ERROR(actioncache::client::LoadCredentialFiles(files, &o.channel));
   o.lookup_timeout = absl::Milliseconds(absl::GetFlag(FLAGS_lookup_timeout_ms));
   o.max_attempts = 1;  // Predict falls back instead of waiting on retries
   h.remote = actioncache::client::NewRemoteCache(o);
@@ -158,9 +178,6 @@ int Serve() {
     spdlog::critical("{}", eng.status().ToString());
     return 1;
   }
-  actioncache::policy_grpc::PolicyServiceImpl service(
-      actioncache::policy_grpc::PolicyServiceOptions{}, eng->get(),
-      cache->get() != nullptr, info);
   actioncache::rpc::ServerOptions server_options;
   server_options.listen = absl::GetFlag(FLAGS_listen);
   server_options.port_file = absl::GetFlag(FLAGS_port_file);
@@ -168,6 +185,16 @@ int Serve() {
   server_options.drain_grace =
       absl::Milliseconds(absl::GetFlag(FLAGS_drain_grace_ms));
   server_options.health_service = "actioncache.v1.PolicyService";
+  auto auth = actioncache::rpc::SetUpAuth(
+      actioncache::rpc::AuthOptionsFromFlags(), &server_options);
+  if (!auth.ok()) {
+    spdlog::critical("{}", auth.status().ToString());
+    return 1;
+  }
+  actioncache::policy_grpc::PolicyServiceOptions service_options;
+  service_options.auth = auth->get();
+  actioncache::policy_grpc::PolicyServiceImpl service(
+      service_options, eng->get(), cache->get() != nullptr, info);
   auto runner = actioncache::rpc::ServerRunner::Start(server_options, {&service});
   if (!runner.ok()) {
     spdlog::critical("{}", runner.status().ToString());

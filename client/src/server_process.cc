@@ -34,7 +34,7 @@ absl::Status ServerProcess::Start(int port) {
       process_->WaitForPortFile(port_file, absl::Seconds(60));
   if (!bound.ok()) return bound.status();
   port_ = *bound;
-  client::ChannelOptions channel;
+  client::ChannelOptions channel = health_;
   channel.target = target();
   return client::WaitForServing(client::MakeChannel(channel), health_service_,
                                 absl::Seconds(30));

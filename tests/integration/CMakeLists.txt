@@ -62,6 +62,18 @@ if(ACTIONCACHE_WITH_TORCH)
 endif()
 
 if(ACTIONCACHE_WITH_TORCH)
+  ac_add_test(auth_integration_test
+    SOURCES auth_integration_test.cc
+    LIBS ac_cache_service_process ac_client ac_rpc LABELS integration)
+  add_dependencies(auth_integration_test policy_server cache_service test_models)
+  target_compile_definitions(auth_integration_test PRIVATE
+    AC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    AC_CACHE_SERVICE_BIN="$<TARGET_FILE:cache_service>"
+    AC_POLICY_SERVER_BIN="$<TARGET_FILE:policy_server>"
+    AC_PYTHON_POLICY="${AC_TEST_MODELS}/python_policy.pt")
+endif()
+
+if(ACTIONCACHE_WITH_TORCH)
   ac_add_test(fleet_integration_test SOURCES fleet_integration_test.cc
     LIBS ac_cache_service_process ac_fleet ac_trainer LABELS integration)
   add_dependencies(fleet_integration_test policy_server)

@@ -138,8 +138,11 @@ TEST_F(ReplicasTest, AnyReplicaServesAnyCallOfAnEpisode) {
       auto r = Replica(call++).Predict(absl::StrCat("probe-", e), s, Obs(e, s),
                                        ro);
       ASSERT_TRUE(r.ok());
-      if (success) EXPECT_TRUE(r->cache().hit()) << ep.id << " step " << s;
-      if (!success && r->cache().hit()) ++visible_failed;
+      if (success) {
+        EXPECT_TRUE(r->cache().hit()) << ep.id << " step " << s;
+      } else if (r->cache().hit()) {
+        ++visible_failed;
+      }
     }
   }
   std::printf("replicas=%d episodes=%d staged=%d committed=%d discarded=%d "

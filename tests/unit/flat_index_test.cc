@@ -635,7 +635,9 @@ TEST(FlatIndexTest, NearDuplicatesStillGiveTheExactTopOne) {
     }
     EXPECT_GE(got_score, want_score - 1e-6) << "trial " << trial;
     EXPECT_NEAR(got->similarity, want_score, 1e-5);
-    if (want_score - got_score > 1e-6) EXPECT_EQ(got->id, want + 1);
+    if (want_score - got_score > 1e-6) {
+      EXPECT_EQ(got->id, want + 1);
+    }
   }
 }
 

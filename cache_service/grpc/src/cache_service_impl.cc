@@ -34,7 +34,14 @@ void CacheServiceImpl::SetCache(cache::Cache* cache) { cache_.store(cache); }
 void CacheServiceImpl::StartDraining() { draining_.store(true); }
 
 absl::Status CacheServiceImpl::Run(grpc::CallbackServerContext* ctx,
-                                   const Handler& fn) {
+                                   Access access, const Handler& fn) {
+  if (options_.auth) {
+    RETURN_IF_ERROR((access == Access::kAdmin
+                         ? options_.auth->Authorize(*ctx, {})
+                         : options_.auth->Authorize(
+                               *ctx, {rpc::Role::kPolicyServer}))
+                        .status());
+  }
   cache::Cache* cache = cache_.load();
   if (cache == nullptr) {
     return absl::UnavailableError("cache service is recovering");
@@ -50,17 +57,17 @@ absl::Status CacheServiceImpl::Run(grpc::CallbackServerContext* ctx,
 }
 
 grpc::ServerUnaryReactor* CacheServiceImpl::Inline(
-    grpc::CallbackServerContext* ctx, Handler fn) {
+    grpc::CallbackServerContext* ctx, Access access, Handler fn) {
   grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
-  reactor->Finish(rpc::ToGrpcStatus(Run(ctx, fn)));
+  reactor->Finish(rpc::ToGrpcStatus(Run(ctx, access, fn)));
   return reactor;
 }
 
 grpc::ServerUnaryReactor* CacheServiceImpl::Offload(
-    grpc::CallbackServerContext* ctx, Handler fn) {
+    grpc::CallbackServerContext* ctx, Access access, Handler fn) {
   grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
-  pool_->Schedule([this, ctx, reactor, fn = std::move(fn)] {
-    reactor->Finish(rpc::ToGrpcStatus(Run(ctx, fn)));
+  pool_->Schedule([this, ctx, access, reactor, fn = std::move(fn)] {
+    reactor->Finish(rpc::ToGrpcStatus(Run(ctx, access, fn)));
   });
   return reactor;
 }
@@ -68,7 +75,7 @@ grpc::ServerUnaryReactor* CacheServiceImpl::Offload(
 grpc::ServerUnaryReactor* CacheServiceImpl::CreateNamespace(
     grpc::CallbackServerContext* ctx, const v1::CreateNamespaceRequest* req,
     v1::Namespace* resp) {
-  return Offload(ctx, [req, resp](cache::Cache& c) -> absl::Status {
+  return Offload(ctx, Access::kData, [req, resp](cache::Cache& c) -> absl::Status {
     ASSIGN_OR_RETURN(cache::NamespaceConfig config, FromProto(req->config()));
     ASSIGN_OR_RETURN(cache::NamespaceInfo info,
                      c.CreateNamespace(req->name(), config));
@@ -80,7 +87,7 @@ grpc::ServerUnaryReactor* CacheServiceImpl::CreateNamespace(
 grpc::ServerUnaryReactor* CacheServiceImpl::GetNamespace(
     grpc::CallbackServerContext* ctx, const v1::GetNamespaceRequest* req,
     v1::Namespace* resp) {
-  return Inline(ctx, [req, resp](cache::Cache& c) -> absl::Status {
+  return Inline(ctx, Access::kData, [req, resp](cache::Cache& c) -> absl::Status {
     ASSIGN_OR_RETURN(cache::NamespaceInfo info, c.GetNamespace(req->name()));
     ToProto(info, resp);
     return absl::OkStatus();
@@ -90,7 +97,7 @@ grpc::ServerUnaryReactor* CacheServiceImpl::GetNamespace(
 grpc::ServerUnaryReactor* CacheServiceImpl::ListNamespaces(
     grpc::CallbackServerContext* ctx, const v1::ListNamespacesRequest*,
     v1::ListNamespacesResponse* resp) {
-  return Inline(ctx, [resp](cache::Cache& c) -> absl::Status {
+  return Inline(ctx, Access::kData, [resp](cache::Cache& c) -> absl::Status {
     ASSIGN_OR_RETURN(std::vector<cache::NamespaceInfo> all,
                      c.ListNamespaces());
     for (const auto& info : all) ToProto(info, resp->add_namespaces());
@@ -101,7 +108,7 @@ grpc::ServerUnaryReactor* CacheServiceImpl::ListNamespaces(
 grpc::ServerUnaryReactor* CacheServiceImpl::UpdateNamespace(
     grpc::CallbackServerContext* ctx, const v1::UpdateNamespaceRequest* req,
     v1::Namespace* resp) {
-  return Offload(ctx, [req, resp](cache::Cache& c) -> absl::Status {
+  return Offload(ctx, Access::kAdmin, [req, resp](cache::Cache& c) -> absl::Status {
     cache::NamespaceUpdate u;
     if (req->has_default_t_hit()) u.default_t_hit = req->default_t_hit();
     if (req->has_read_only()) u.read_only = req->read_only();
@@ -116,7 +123,7 @@ grpc::ServerUnaryReactor* CacheServiceImpl::UpdateNamespace(
 grpc::ServerUnaryReactor* CacheServiceImpl::DropNamespace(
     grpc::CallbackServerContext* ctx, const v1::DropNamespaceRequest* req,
     v1::DropNamespaceResponse* resp) {
-  return Offload(ctx, [req, resp](cache::Cache& c) -> absl::Status {
+  return Offload(ctx, Access::kAdmin, [req, resp](cache::Cache& c) -> absl::Status {
     ASSIGN_OR_RETURN(int64_t dropped, c.DropNamespace(req->name()));
     resp->set_entries_dropped(dropped);
     return absl::OkStatus();
@@ -126,7 +133,7 @@ grpc::ServerUnaryReactor* CacheServiceImpl::DropNamespace(
 grpc::ServerUnaryReactor* CacheServiceImpl::Lookup(
     grpc::CallbackServerContext* ctx, const v1::LookupRequest* req,
     v1::LookupResponse* resp) {
-  return Inline(ctx, [req, resp](cache::Cache& c) -> absl::Status {
+  return Inline(ctx, Access::kData, [req, resp](cache::Cache& c) -> absl::Status {
     ASSIGN_OR_RETURN(cache::NamespaceInfo info,
                      c.GetNamespace(req->namespace_name()));
     ASSIGN_OR_RETURN(std::vector<float> key, DecodeKey(req->key(), info));
@@ -143,7 +150,7 @@ grpc::ServerUnaryReactor* CacheServiceImpl::LookupBatch(
     grpc::CallbackServerContext* ctx, const v1::LookupBatchRequest* req,
     v1::LookupBatchResponse* resp) {
   const int max_keys = options_.max_batch_keys;
-  return Inline(ctx, [req, resp, max_keys](cache::Cache& c) -> absl::Status {
+  return Inline(ctx, Access::kData, [req, resp, max_keys](cache::Cache& c) -> absl::Status {
     if (req->keys_size() == 0 || req->keys_size() > max_keys) {
       return absl::ResourceExhaustedError(
           absl::StrCat("LookupBatch takes 1..", max_keys, " keys"));
@@ -171,7 +178,7 @@ grpc::ServerUnaryReactor* CacheServiceImpl::LookupBatch(
 grpc::ServerUnaryReactor* CacheServiceImpl::OpenEpisode(
     grpc::CallbackServerContext* ctx, const v1::OpenEpisodeRequest* req,
     v1::Episode* resp) {
-  return Inline(ctx, [req, resp](cache::Cache& c) -> absl::Status {
+  return Inline(ctx, Access::kData, [req, resp](cache::Cache& c) -> absl::Status {
     ASSIGN_OR_RETURN(cache::EpisodeInfo info,
                      c.OpenEpisode(req->namespace_name(), FromProto(*req)));
     ToProto(info, resp);
@@ -182,7 +189,7 @@ grpc::ServerUnaryReactor* CacheServiceImpl::OpenEpisode(
 grpc::ServerUnaryReactor* CacheServiceImpl::Stage(
     grpc::CallbackServerContext* ctx, const v1::StageRequest* req,
     v1::StageResponse* resp) {
-  return Inline(ctx, [req, resp](cache::Cache& c) -> absl::Status {
+  return Inline(ctx, Access::kData, [req, resp](cache::Cache& c) -> absl::Status {
     ASSIGN_OR_RETURN(cache::NamespaceInfo info,
                      c.GetNamespace(req->namespace_name()));
     const std::vector<int64_t> value_shape = info.config.FullValueShape();
@@ -208,7 +215,7 @@ grpc::ServerUnaryReactor* CacheServiceImpl::Commit(
     grpc::CallbackServerContext* ctx, const v1::CommitRequest* req,
     v1::CommitResponse* resp) {
   const absl::Duration wait = options_.stage_wait;
-  return Offload(ctx, [ctx, req, resp, wait](cache::Cache& c) -> absl::Status {
+  return Offload(ctx, Access::kData, [ctx, req, resp, wait](cache::Cache& c) -> absl::Status {
     cache::CommitRequest commit = FromProto(*req);
     // Leave a tenth of the remaining deadline for the commit itself.
     const absl::Duration left =
@@ -224,7 +231,7 @@ grpc::ServerUnaryReactor* CacheServiceImpl::Commit(
 grpc::ServerUnaryReactor* CacheServiceImpl::Abort(
     grpc::CallbackServerContext* ctx, const v1::AbortRequest* req,
     v1::AbortResponse* resp) {
-  return Offload(ctx, [req, resp](cache::Cache& c) -> absl::Status {
+  return Offload(ctx, Access::kData, [req, resp](cache::Cache& c) -> absl::Status {
     ASSIGN_OR_RETURN(cache::AbortResult r,
                      c.Abort(req->namespace_name(),
                              {req->episode_id(), req->robot_id()},
@@ -237,7 +244,7 @@ grpc::ServerUnaryReactor* CacheServiceImpl::Abort(
 grpc::ServerUnaryReactor* CacheServiceImpl::GetEpisode(
     grpc::CallbackServerContext* ctx, const v1::GetEpisodeRequest* req,
     v1::Episode* resp) {
-  return Inline(ctx, [req, resp](cache::Cache& c) -> absl::Status {
+  return Inline(ctx, Access::kData, [req, resp](cache::Cache& c) -> absl::Status {
     ASSIGN_OR_RETURN(cache::EpisodeInfo info,
                      c.GetEpisode(req->namespace_name(), req->episode_id()));
     ToProto(info, resp);
@@ -248,7 +255,7 @@ grpc::ServerUnaryReactor* CacheServiceImpl::GetEpisode(
 grpc::ServerUnaryReactor* CacheServiceImpl::GetStats(
     grpc::CallbackServerContext* ctx, const v1::GetStatsRequest* req,
     v1::NamespaceStats* resp) {
-  return Inline(ctx, [req, resp](cache::Cache& c) -> absl::Status {
+  return Inline(ctx, Access::kData, [req, resp](cache::Cache& c) -> absl::Status {
     ASSIGN_OR_RETURN(cache::NamespaceStats s,
                      c.GetStats(req->namespace_name()));
     ToProto(s, resp);

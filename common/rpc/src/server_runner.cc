@@ -59,7 +59,10 @@ absl::StatusOr<std::unique_ptr<ServerRunner>> ServerRunner::Start(
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   int port = 0;
-  builder.AddListeningPort(options.listen, grpc::InsecureServerCredentials(),
+  builder.AddListeningPort(options.listen,
+                           options.credentials
+                               ? options.credentials
+                               : grpc::InsecureServerCredentials(),
                            &port);
   Configure(options, builder);
   for (grpc::Service* s : services) builder.RegisterService(s);

@@ -48,7 +48,8 @@ PolicyServiceImpl::PolicyServiceImpl(const PolicyServiceOptions& options,
                                      engine::PolicyEngine* engine,
                                      bool has_cache,
                                      const engine::ModelInfo& model)
-    : engine_(engine),
+    : auth_(options.auth),
+      engine_(engine),
       has_cache_(has_cache),
       model_(model),
       pool_(std::max(1, options.io_threads)) {}
@@ -64,16 +65,31 @@ absl::Status PolicyServiceImpl::CheckServing(
   return absl::OkStatus();
 }
 
+absl::StatusOr<std::string> PolicyServiceImpl::RobotOf(
+    grpc::CallbackServerContext* ctx, const std::string& robot_id) const {
+  RETURN_IF_ERROR(ValidateOptionalId("robot_id", robot_id));
+  if (!auth_) return robot_id;
+  ASSIGN_OR_RETURN(rpc::Caller caller, auth_->Authorize(*ctx, {rpc::Role::kRobot}));
+  if (!caller.authenticated() || *caller.role != rpc::Role::kRobot) {
+    return robot_id;  // auth off, or an admin acting for any robot
+  }
+  if (!robot_id.empty() && robot_id != caller.identity) {
+    return absl::PermissionDeniedError(absl::StrCat(
+        "robot '", caller.identity, "' may not act as robot '", robot_id, "'"));
+  }
+  return caller.identity;
+}
+
 absl::Status PolicyServiceImpl::Start(const v1::StartEpisodeRequest& req,
+                                      const std::string& robot,
                                       v1::StartEpisodeResponse* resp) {
   RETURN_IF_ERROR(ValidateId("episode_id", req.episode_id()));
-  RETURN_IF_ERROR(ValidateOptionalId("robot_id", req.robot_id()));
   if (req.task().size() > kMaxIdLength) {
     return absl::InvalidArgumentError("task is longer than 128 characters");
   }
   ASSIGN_OR_RETURN(
       engine::EpisodeStartResult r,
-      engine_->StartEpisode(req.episode_id(), req.robot_id(), req.task()));
+      engine_->StartEpisode(req.episode_id(), robot, req.task()));
   resp->set_model_name(model_.model_name);
   resp->set_key_space_fingerprint(engine_->fingerprint());
   resp->set_cache_unavailable(r.cache_unavailable);
@@ -84,7 +100,10 @@ grpc::ServerUnaryReactor* PolicyServiceImpl::StartEpisode(
     grpc::CallbackServerContext* ctx, const v1::StartEpisodeRequest* req,
     v1::StartEpisodeResponse* resp) {
   // Registering with the cache service is an RPC: off gRPC's threads.
-  return Offload(ctx, [this, req, resp] { return Start(*req, resp); });
+  absl::StatusOr<std::string> robot = RobotOf(ctx, req->robot_id());
+  return Offload(ctx, [this, req, resp, robot = std::move(robot)] {
+    return robot.ok() ? Start(*req, *robot, resp) : robot.status();
+  });
 }
 
 grpc::ServerUnaryReactor* PolicyServiceImpl::Predict(
@@ -92,8 +111,10 @@ grpc::ServerUnaryReactor* PolicyServiceImpl::Predict(
     v1::PredictResponse* resp) {
   auto* reactor = ctx->DefaultReactor();
   absl::Status s = CheckServing(ctx);
+  absl::StatusOr<std::string> robot =
+      s.ok() ? RobotOf(ctx, req->robot_id()) : s;
+  if (!robot.ok()) s = robot.status();
   if (s.ok()) s = ValidateId("episode_id", req->episode_id());
-  if (s.ok()) s = ValidateOptionalId("robot_id", req->robot_id());
   absl::StatusOr<engine::Observation> obs =
       s.ok() ? DecodeObservation(req->observation()) : s;
   if (!obs.ok()) {
@@ -102,7 +123,7 @@ grpc::ServerUnaryReactor* PolicyServiceImpl::Predict(
   }
   engine::PredictInput in;
   in.episode_id = req->episode_id();
-  in.robot_id = req->robot_id();
+  in.robot_id = *robot;
   in.step = req->step();
   in.observation = std::move(*obs);
   in.options = FromProto(req->options());
@@ -116,9 +137,9 @@ grpc::ServerUnaryReactor* PolicyServiceImpl::Predict(
 }
 
 absl::Status PolicyServiceImpl::End(const v1::EndEpisodeRequest& req,
+                                    const std::string& robot,
                                     v1::EndEpisodeResponse* resp) {
   RETURN_IF_ERROR(ValidateId("episode_id", req.episode_id()));
-  RETURN_IF_ERROR(ValidateOptionalId("robot_id", req.robot_id()));
   RETURN_IF_ERROR(ValidateOptionalId("request_id", req.request_id()));
   const v1::EpisodeOutcome outcome = req.outcome();
   if (outcome == v1::EPISODE_OUTCOME_UNSPECIFIED || outcome < 0 ||
@@ -131,7 +152,7 @@ absl::Status PolicyServiceImpl::End(const v1::EndEpisodeRequest& req,
   }
   engine::EpisodeEnd end;
   end.episode_id = req.episode_id();
-  end.robot_id = req.robot_id();
+  end.robot_id = robot;
   end.request_id = req.request_id();
   end.success = outcome == v1::EPISODE_OUTCOME_SUCCESS;
   end.staged_steps.assign(req.staged_steps().begin(), req.staged_steps().end());
@@ -147,7 +168,10 @@ grpc::ServerUnaryReactor* PolicyServiceImpl::EndEpisode(
     grpc::CallbackServerContext* ctx, const v1::EndEpisodeRequest* req,
     v1::EndEpisodeResponse* resp) {
   // Waits on the cache's durable commit: off gRPC's threads.
-  return Offload(ctx, [this, req, resp] { return End(*req, resp); });
+  absl::StatusOr<std::string> robot = RobotOf(ctx, req->robot_id());
+  return Offload(ctx, [this, req, resp, robot = std::move(robot)] {
+    return robot.ok() ? End(*req, *robot, resp) : robot.status();
+  });
 }
 
 grpc::ServerUnaryReactor* PolicyServiceImpl::Offload(
@@ -166,6 +190,11 @@ grpc::ServerUnaryReactor* PolicyServiceImpl::Offload(
 grpc::ServerUnaryReactor* PolicyServiceImpl::GetPolicyInfo(
     grpc::CallbackServerContext* ctx, const v1::GetPolicyInfoRequest*,
     v1::PolicyInfo* resp) {
+  if (absl::StatusOr<std::string> allowed = RobotOf(ctx, ""); !allowed.ok()) {
+    auto* reactor = ctx->DefaultReactor();
+    reactor->Finish(rpc::ToGrpcStatus(allowed.status()));
+    return reactor;
+  }
   const engine::EngineOptions& o = engine_->options();
   resp->set_model_name(model_.model_name);
   resp->set_action_horizon(model_.action_horizon);

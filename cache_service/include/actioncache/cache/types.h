@@ -111,7 +111,7 @@ struct CommitRequest {
   // The staged steps the robot was told about; the commit is exactly
   // these, and pending entries of other steps are discarded. Unset: every
   // pending entry (a single writer that saw each of its Stages answered).
-  std::optional<std::vector<int64_t>> expected_steps;
+  std::optional<std::vector<int64_t>> expected_steps = std::nullopt;
   // How long to wait for expected steps whose Stage has not arrived yet
   // (in flight from another policy server). Past it: ABORTED, nothing
   // applied, the episode stays pending.

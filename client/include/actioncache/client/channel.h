@@ -22,7 +22,32 @@ struct ChannelOptions {
   // keepalive + keepalive_timeout.
   absl::Duration keepalive = absl::Seconds(20);
   absl::Duration keepalive_timeout = absl::Seconds(5);
+
+  // TLS: PEM of the CA that signed the server's certificate; empty:
+  // plaintext. LoadCredentialFiles fills the PEM fields from files.
+  std::string tls_ca_pem;
+  // Mutual TLS: this client's certificate chain and key (PEM).
+  std::string tls_cert_pem;
+  std::string tls_key_pem;
+  // Name the server's certificate must carry, when it is not the target's
+  // host (e.g. "localhost" for a target of 127.0.0.1:port).
+  std::string tls_server_name;
+  // Sent as "authorization: Bearer TOKEN" with every call (plaintext or
+  // TLS); empty: none.
+  std::string bearer_token;
 };
+
+// Where a client's credentials live; empty paths are skipped.
+struct CredentialFiles {
+  std::string tls_ca;
+  std::string tls_cert;
+  std::string tls_key;
+  std::string bearer_token;  // a file holding the token (whitespace trimmed)
+};
+
+// Reads `files` into `options`; INVALID_ARGUMENT if one cannot be read.
+absl::Status LoadCredentialFiles(const CredentialFiles& files,
+                                 ChannelOptions* options);
 
 std::shared_ptr<grpc::Channel> MakeChannel(const ChannelOptions& options);
 

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "absl/status/status.h"
+#include "actioncache/client/channel.h"
 #include "actioncache/common/subprocess.h"
 
 namespace actioncache::client {
@@ -21,6 +22,10 @@ class ServerProcess {
   ServerProcess(std::string binary, std::string health_service,
                 std::string dir, std::string name,
                 std::vector<std::string> flags);
+
+  // The health check after start connects with these credentials (a
+  // server started with --tls_cert); the target is filled in.
+  void set_health_credentials(const ChannelOptions& c) { health_ = c; }
 
   // Starts on 127.0.0.1:`port` (0: any free port) and waits for SERVING.
   absl::Status Start(int port = 0);
@@ -36,6 +41,7 @@ class ServerProcess {
   const std::string binary_, health_service_, dir_, name_;
   const std::vector<std::string> flags_;
   std::optional<Subprocess> process_;
+  ChannelOptions health_;
   int port_ = 0;
 };
 

@@ -5,7 +5,9 @@
 // Every semantic rule lives in the cache library, so the embedded and the
 // networked modes cannot drift apart.
 //
-// Until SetCache is called (recovery still running) and after
+// Each call is authorised first (rpc/auth.h): UNAUTHENTICATED without a
+// credential when authentication is on, PERMISSION_DENIED for a role that
+// may not make it. Until SetCache is called (recovery still running) and after
 // StartDraining, every RPC answers UNAVAILABLE. Calls that may block on
 // the durable store (Commit, Abort, namespace changes) run on a small
 // worker pool so gRPC's callback threads never wait on fsync; lookups and
@@ -24,6 +26,7 @@
 #include "absl/time/time.h"
 #include "actioncache/cache/cache.h"
 #include "actioncache/common/thread_pool.h"
+#include "actioncache/rpc/auth.h"
 #include "actioncache/v1/cache_service.grpc.pb.h"
 
 namespace actioncache::cache_grpc {
@@ -41,6 +44,10 @@ struct CacheServiceOptions {
   // call's deadline. Longer rides out a slower replica; shorter answers a
   // robot whose stages were lost (a replica died) sooner.
   absl::Duration stage_wait = absl::Seconds(2);
+  // Who may call what (rpc/auth.h): data calls need the policy_server
+  // role, namespace update and drop the admin role. Not owned; null:
+  // authentication off.
+  const rpc::Authenticator* auth = nullptr;
 };
 
 class CacheServiceImpl final : public v1::CacheService::CallbackService {
@@ -95,12 +102,15 @@ class CacheServiceImpl final : public v1::CacheService::CallbackService {
 
  private:
   using Handler = std::function<absl::Status(cache::Cache&)>;
+  // kData: policy servers (and admins); kAdmin: admins only.
+  enum class Access { kData, kAdmin };
   // Runs `fn` now on the callback thread, or on the worker pool.
   grpc::ServerUnaryReactor* Inline(grpc::CallbackServerContext* ctx,
-                                   Handler fn);
+                                   Access access, Handler fn);
   grpc::ServerUnaryReactor* Offload(grpc::CallbackServerContext* ctx,
-                                    Handler fn);
-  absl::Status Run(grpc::CallbackServerContext* ctx, const Handler& fn);
+                                    Access access, Handler fn);
+  absl::Status Run(grpc::CallbackServerContext* ctx, Access access,
+                   const Handler& fn);
 
   const CacheServiceOptions options_;
   std::atomic<cache::Cache*> cache_{nullptr};

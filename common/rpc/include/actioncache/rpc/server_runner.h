@@ -38,6 +38,8 @@ struct ServerOptions {
   absl::Duration drain_grace = absl::Seconds(5);
   // Name reported by grpc.health.v1 besides "" (the whole server).
   std::string health_service;
+  // TLS (Authenticator::ServerCredentials); null: plaintext.
+  std::shared_ptr<grpc::ServerCredentials> credentials;
 };
 
 class ServerRunner {

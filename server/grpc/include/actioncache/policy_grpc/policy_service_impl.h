@@ -14,6 +14,7 @@
 
 #include "actioncache/common/thread_pool.h"
 #include "actioncache/engine/policy_engine.h"
+#include "actioncache/rpc/auth.h"
 #include "actioncache/v1/policy_service.grpc.pb.h"
 
 namespace actioncache::policy_grpc {
@@ -22,6 +23,10 @@ struct PolicyServiceOptions {
   // Workers for StartEpisode and EndEpisode, which wait on the cache
   // service (EndEpisode on its durable commit and on stages in flight).
   int io_threads = 8;
+  // Who may call (rpc/auth.h): robots (and admins). A robot's identity is
+  // its robot id: a request naming another robot is PERMISSION_DENIED,
+  // one naming none acts for the caller. Not owned; null: auth off.
+  const rpc::Authenticator* auth = nullptr;
 };
 
 // Most staged_steps one EndEpisode may name.
@@ -51,14 +56,19 @@ class PolicyServiceImpl final : public v1::PolicyService::CallbackService {
 
  private:
   absl::Status CheckServing(grpc::CallbackServerContext* ctx) const;
+  // The robot a call acts for: the authenticated robot's identity (the
+  // request may only repeat it), or the request's robot_id.
+  absl::StatusOr<std::string> RobotOf(grpc::CallbackServerContext* ctx,
+                                      const std::string& robot_id) const;
   // Runs `fn` on pool_ and finishes the call with its status.
   grpc::ServerUnaryReactor* Offload(grpc::CallbackServerContext* ctx,
                                     std::function<absl::Status()> fn);
   absl::Status Start(const v1::StartEpisodeRequest& req,
-                     v1::StartEpisodeResponse* resp);
-  absl::Status End(const v1::EndEpisodeRequest& req,
+                     const std::string& robot, v1::StartEpisodeResponse* resp);
+  absl::Status End(const v1::EndEpisodeRequest& req, const std::string& robot,
                    v1::EndEpisodeResponse* resp);
 
+  const rpc::Authenticator* const auth_;
   engine::PolicyEngine* const engine_;
   const bool has_cache_;
   const engine::ModelInfo model_;
