@@ -13,10 +13,12 @@ add_library(ac_cache
   src/sqlite_schema.cc
   src/sqlite_codec.cc
   src/sqlite_tables.cc
+  src/sqlite_provenance.cc
   src/sqlite_store.cc
   src/checkpoint_codec.cc
   src/namespace_state.cc
   src/namespace_episodes.cc
+  src/namespace_provenance.cc
   src/namespace_decide.cc
   src/cache_impl.cc
   src/trace_writer.cc

@@ -7,6 +7,7 @@ target_include_directories(ac_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ac_client PUBLIC ac_cache ac_cache_grpc ac_proto ac_rpc ac_common)
 
 add_executable(actioncache_cli cli_main.cc src/cli_commands.cc src/cache_session.cc
+  src/provenance_commands.cc
   src/policy_commands.cc)
 target_include_directories(actioncache_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(actioncache_cli PRIVATE ac_client

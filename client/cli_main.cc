@@ -14,6 +14,7 @@
 #include "actioncache/client/remote_cache.h"
 #include "cache_session.h"
 #include "cli_commands.h"
+#include "provenance_commands.h"
 #include "policy_commands.h"
 
 ABSL_FLAG(std::string, target, "127.0.0.1:50052", "cache_service host:port");
@@ -31,9 +32,15 @@ ABSL_FLAG(std::string, tls_server_name, "",
           "name the server's certificate carries, if not the target's host");
 ABSL_FLAG(std::string, bearer_token_file, "",
           "file holding the bearer token to send with every call");
+ABSL_FLAG(std::string, episode, "", "purge: the episode whose entries go");
+ABSL_FLAG(std::string, committed_after, "",
+          "purge: entries committed at or after this time (Unix seconds or "
+          "RFC 3339)");
+ABSL_FLAG(std::string, committed_before, "",
+          "purge: entries committed before this time");
 ABSL_FLAG(std::string, robot, "",
           "episode-open, stage, commit, abort, predict: the robot the "
-          "episode is for");
+          "episode is for; purge: the robot whose entries go");
 ABSL_FLAG(int64_t, wait_ms, 10000, "health: how long to wait for SERVING");
 ABSL_FLAG(std::string, fingerprint, "", "ns-create: key-space fingerprint");
 ABSL_FLAG(int32_t, key_dim, 500, "ns-create: key dimension d");
@@ -95,6 +102,17 @@ absl::Status FillContext(client::CliContext& ctx) {
   }
   if (absl::GetFlag(FLAGS_capacity) != 3000) ctx.ns_update.capacity = c.capacity;
   ctx.ns_update.read_only = c.read_only;
+  cache::PurgeFilter& f = ctx.purge;
+  if (!absl::GetFlag(FLAGS_robot).empty()) f.robot_id = absl::GetFlag(FLAGS_robot);
+  if (!absl::GetFlag(FLAGS_episode).empty()) {
+    f.episode_id = absl::GetFlag(FLAGS_episode);
+  }
+  for (auto [flag, out] :
+       {std::pair{absl::GetFlag(FLAGS_committed_after), &f.committed_after},
+        std::pair{absl::GetFlag(FLAGS_committed_before), &f.committed_before}}) {
+    if (flag.empty()) continue;
+    ASSIGN_OR_RETURN(*out, client::ParseCliTime(flag));
+  }
   return absl::OkStatus();
 }
 

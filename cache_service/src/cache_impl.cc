@@ -157,6 +157,30 @@ class LocalCacheImpl final : public LocalCache {
     return state->Stats();
   }
 
+  absl::StatusOr<EntryProvenance> GetEntry(absl::string_view ns,
+                                           EntryId id) override {
+    ASSIGN_OR_RETURN(Ptr state, Find(ns));
+    return state->GetEntry(id);
+  }
+
+  absl::StatusOr<std::vector<RobotStats>> ListRobotStats(
+      absl::string_view ns) override {
+    ASSIGN_OR_RETURN(Ptr state, Find(ns));
+    return state->RobotStatsList();
+  }
+
+  absl::StatusOr<std::vector<EntryId>> Purge(
+      absl::string_view ns, const PurgeFilter& filter) override {
+    if (filter.robot_id) {
+      RETURN_IF_ERROR(ValidateOptionalId("robot_id", *filter.robot_id));
+    }
+    if (filter.episode_id) {
+      RETURN_IF_ERROR(ValidateId("episode_id", *filter.episode_id));
+    }
+    ASSIGN_OR_RETURN(Ptr state, Find(ns));
+    return state->Purge(filter);
+  }
+
   absl::StatusOr<int64_t> ExpirePending() override {
     int64_t expired = 0;
     const absl::Time cutoff = env_.clock->Now() - options_.outcome_retention;

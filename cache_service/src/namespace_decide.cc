@@ -168,7 +168,10 @@ absl::StatusOr<CommitResult> NamespaceState::Commit(
     const EntryId id = counters_.next_entry_id + added.size();
     record.entry_ids.push_back(id);
     added.push_back(StoredEntry{id, record.episode_id, e.step,
-                                std::move(e.key), std::move(e.value)});
+                                std::move(e.key), std::move(e.value),
+                                taken.robot_id, taken.task,
+                                binding_.key_space_fingerprint,
+                                record.decided_at});
   }
   std::vector<PolicyRecord> victims = ChooseVictims(added.size());
   std::vector<EntryId> victim_ids;

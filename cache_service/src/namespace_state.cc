@@ -178,6 +178,7 @@ NamespaceStats NamespaceState::Stats() {
     s.expired = counters_.expired;
     s.evictions = counters_.evictions;
     s.committed_entries_total = counters_.committed_entries_total;
+    s.purged = counters_.purged;
   }
   {
     absl::MutexLock lock(&pending_mu_);

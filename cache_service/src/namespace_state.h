@@ -80,6 +80,11 @@ class NamespaceState {
   absl::StatusOr<EpisodeInfo> GetEpisode(absl::string_view episode_id);
   NamespaceStats Stats();
 
+  // Provenance and purges (namespace_provenance.cc).
+  absl::StatusOr<EntryProvenance> GetEntry(EntryId id);
+  absl::StatusOr<std::vector<RobotStats>> RobotStatsList();
+  absl::StatusOr<std::vector<EntryId>> Purge(const PurgeFilter& filter);
+
   absl::StatusOr<int64_t> ExpirePending();
   void ForgetOutcomesBefore(absl::Time cutoff);
   // Encoded policy metadata and lookup counters (see checkpoint_codec.h).

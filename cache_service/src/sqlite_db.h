@@ -54,6 +54,7 @@ class Statement {
     return Check(sqlite3_bind_text64(stmt_, next_param_++, v.data(), v.size(),
                                      SQLITE_TRANSIENT, SQLITE_UTF8));
   }
+  Statement& Null() { return Check(sqlite3_bind_null(stmt_, next_param_++)); }
   // Binds `bytes` as a BLOB (an empty one, never NULL, when empty).
   Statement& Blob(absl::string_view bytes);
 

@@ -13,7 +13,7 @@
 namespace actioncache::cache::sqlite {
 namespace {
 
-constexpr int kSchemaVersion = 1;
+constexpr int kSchemaVersion = 2;
 
 // Entries are a rowid table rather than WITHOUT ROWID: a row holds a few KB
 // of key and value, and WITHOUT ROWID tables are only a win for rows much
@@ -39,7 +39,8 @@ CREATE TABLE IF NOT EXISTS namespaces (
   expired INTEGER NOT NULL DEFAULT 0,
   evictions INTEGER NOT NULL DEFAULT 0,
   committed_entries_total INTEGER NOT NULL DEFAULT 0,
-  next_entry_id INTEGER NOT NULL DEFAULT 1
+  next_entry_id INTEGER NOT NULL DEFAULT 1,
+  purged INTEGER NOT NULL DEFAULT 0
 );
 CREATE TABLE IF NOT EXISTS entries (
   namespace TEXT NOT NULL REFERENCES namespaces(name) ON DELETE CASCADE,
@@ -48,6 +49,10 @@ CREATE TABLE IF NOT EXISTS entries (
   step INTEGER NOT NULL,
   key BLOB NOT NULL,
   value BLOB NOT NULL,
+  robot_id TEXT NOT NULL DEFAULT '',
+  task TEXT NOT NULL DEFAULT '',
+  fingerprint TEXT NOT NULL DEFAULT '',
+  committed_at_ms INTEGER NOT NULL DEFAULT 0,
   PRIMARY KEY (namespace, id)
 );
 CREATE TABLE IF NOT EXISTS episodes (
@@ -67,6 +72,45 @@ CREATE TABLE IF NOT EXISTS checkpoints (
       REFERENCES namespaces(name) ON DELETE CASCADE,
   blob BLOB NOT NULL
 );
+)sql";
+
+// Version 2 added provenance: who committed each entry, when, under which
+// key space, per-robot counters, and the indexes purges select by.
+constexpr char kProvenanceSql[] = R"sql(
+CREATE INDEX IF NOT EXISTS entries_by_robot ON entries(namespace, robot_id);
+CREATE INDEX IF NOT EXISTS entries_by_episode ON entries(namespace, episode_id);
+CREATE INDEX IF NOT EXISTS entries_by_commit_time
+  ON entries(namespace, committed_at_ms);
+CREATE TABLE IF NOT EXISTS robots (
+  namespace TEXT NOT NULL REFERENCES namespaces(name) ON DELETE CASCADE,
+  robot_id TEXT NOT NULL,
+  commits INTEGER NOT NULL DEFAULT 0,
+  aborts INTEGER NOT NULL DEFAULT 0,
+  expired INTEGER NOT NULL DEFAULT 0,
+  committed_entries INTEGER NOT NULL DEFAULT 0,
+  purged INTEGER NOT NULL DEFAULT 0,
+  steps INTEGER NOT NULL DEFAULT 0,
+  hits INTEGER NOT NULL DEFAULT 0,
+  PRIMARY KEY (namespace, robot_id)
+);
+)sql";
+
+// Version 1 to 2, in the transaction that checks the version: entries
+// committed before it keep an empty robot and task, their namespace's
+// fingerprint, and their episode's decision time if it is still known.
+constexpr char kMigrateV1Sql[] = R"sql(
+ALTER TABLE namespaces ADD COLUMN purged INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE entries ADD COLUMN robot_id TEXT NOT NULL DEFAULT '';
+ALTER TABLE entries ADD COLUMN task TEXT NOT NULL DEFAULT '';
+ALTER TABLE entries ADD COLUMN fingerprint TEXT NOT NULL DEFAULT '';
+ALTER TABLE entries ADD COLUMN committed_at_ms INTEGER NOT NULL DEFAULT 0;
+UPDATE entries SET
+  fingerprint = (SELECT n.fingerprint FROM namespaces n
+                 WHERE n.name = entries.namespace),
+  committed_at_ms = COALESCE(
+      (SELECT e.decided_at_ms FROM episodes e
+       WHERE e.namespace = entries.namespace
+         AND e.episode_id = entries.episode_id), 0);
 )sql";
 
 // WAL lets a commit be one sequential append (one fsync) instead of the
@@ -113,6 +157,7 @@ absl::Status CreateSchema(Db& db) {
         "file is an SQLite database without a store schema version");
   }
   RETURN_IF_ERROR(db.Exec(kSchemaSql));
+  RETURN_IF_ERROR(db.Exec(kProvenanceSql));
   return db.Exec(absl::StrCat("PRAGMA user_version=", kSchemaVersion).c_str());
 }
 
@@ -121,6 +166,11 @@ absl::Status CreateOrCheckSchema(Db& db) {
   // file cannot both create the schema.
   ASSIGN_OR_RETURN(const int version, SchemaVersion(db));
   if (version == kSchemaVersion) return absl::OkStatus();
+  if (version == 1) {
+    RETURN_IF_ERROR(db.Exec(kMigrateV1Sql));
+    RETURN_IF_ERROR(db.Exec(kProvenanceSql));
+    return db.Exec(absl::StrCat("PRAGMA user_version=", kSchemaVersion).c_str());
+  }
   if (version != 0) {
     return absl::FailedPreconditionError(
         absl::StrCat("store schema version ", version, " is not supported (",

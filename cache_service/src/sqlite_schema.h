@@ -1,9 +1,12 @@
 // Connection settings and schema of the SQLite store (internal).
 //
-// On-disk format, schema version 1 (PRAGMA user_version):
+// On-disk format, schema version 2 (PRAGMA user_version; a version 1 file
+// is migrated in place when opened):
 //   namespaces   one row per namespace: its config and DurableCounters.
-//   entries      committed entries; key / value are raw float32 BLOBs.
+//   entries      committed entries; key / value are raw float32 BLOBs;
+//                provenance: robot, task, fingerprint, commit time.
 //   episodes     decided episode outcomes; entry_ids is a raw uint64 BLOB.
+//   robots       per-robot counters of each namespace.
 //   checkpoints  one opaque policy checkpoint per namespace.
 // BLOBs are little-endian (see sqlite_codec.h). Times are Unix
 // milliseconds; durations are milliseconds.

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <functional>
+#include <map>
 #include <memory>
 #include <string>
 #include <utility>
@@ -57,6 +58,12 @@ class SqliteStore final : public Store {
   absl::Status ForEachEntry(
       const std::string& ns,
       const std::function<void(StoredEntry&&)>& fn) override;
+  absl::StatusOr<std::vector<EntryId>> PurgeEntries(
+      const std::string& ns, const PurgeFilter& filter) override;
+  absl::StatusOr<EntryProvenance> LoadProvenance(const std::string& ns,
+                                                 EntryId id) override;
+  absl::StatusOr<std::vector<RobotStats>> LoadRobotStats(
+      const std::string& ns) override;
   absl::StatusOr<std::vector<EpisodeRecord>> LoadOutcomes(
       const std::string& ns, absl::Time since) override;
   absl::Status PruneOutcomes(absl::Time before) override;
@@ -90,6 +97,9 @@ class SqliteStore final : public Store {
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   absl::Status EvictEntriesLocked(const std::string& ns,
                                   const std::vector<EntryId>& ids)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  absl::StatusOr<std::vector<EntryId>> PurgeEntriesLocked(
+      const std::string& ns, const PurgeFilter& filter)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   absl::Status ForEachEntryLocked(const std::string& ns,
                                   const std::function<void(StoredEntry&&)>& fn)
@@ -172,6 +182,8 @@ absl::Status SqliteStore::ApplyCommitLocked(
   }
   RETURN_IF_ERROR(sqlite::DeleteEntries(*db_, ns, evicted).status());
   RETURN_IF_ERROR(sqlite::UpsertEpisode(*db_, ns, outcome));
+  RETURN_IF_ERROR(sqlite::CountRobotOutcome(
+      *db_, ns, outcome, static_cast<int64_t>(added.size())));
   return sqlite::CountCommit(*db_, ns, static_cast<int64_t>(added.size()),
                              static_cast<int64_t>(evicted.size()),
                              max_id == 0 ? 0 : sqlite::ToSqlId(max_id + 1));
@@ -195,6 +207,7 @@ absl::Status SqliteStore::RecordOutcomeLocked(const std::string& ns,
                                               const EpisodeRecord& outcome) {
   RETURN_IF_ERROR(RequireNamespace(ns));
   RETURN_IF_ERROR(sqlite::UpsertEpisode(*db_, ns, outcome));
+  RETURN_IF_ERROR(sqlite::CountRobotOutcome(*db_, ns, outcome, 0));
   const bool aborted = outcome.state == EpisodeState::kAborted;
   return sqlite::CountOutcome(*db_, ns, aborted ? 1 : 0, aborted ? 0 : 1);
 }
@@ -224,6 +237,45 @@ absl::Status SqliteStore::EvictEntries(const std::string& ns,
   absl::MutexLock lock(&mu_);
   ASSIGN_OR_RETURN(Transaction tx, BeginWrite());
   return tx.Finish(EvictEntriesLocked(ns, ids));
+}
+
+// ---- Provenance and purges ------------------------------------------------
+
+absl::StatusOr<std::vector<EntryId>> SqliteStore::PurgeEntriesLocked(
+    const std::string& ns, const PurgeFilter& filter) {
+  RETURN_IF_ERROR(RequireNamespace(ns));
+  ASSIGN_OR_RETURN(auto matching, sqlite::SelectMatching(*db_, ns, filter));
+  std::vector<EntryId> ids;
+  std::map<std::string, int64_t> per_robot;
+  for (const auto& [id, robot] : matching) {
+    ids.push_back(id);
+    ++per_robot[robot];
+  }
+  RETURN_IF_ERROR(sqlite::DeleteEntries(*db_, ns, ids).status());
+  RETURN_IF_ERROR(sqlite::CountPurge(*db_, ns, per_robot));
+  return ids;
+}
+
+absl::StatusOr<std::vector<EntryId>> SqliteStore::PurgeEntries(
+    const std::string& ns, const PurgeFilter& filter) {
+  absl::MutexLock lock(&mu_);
+  ASSIGN_OR_RETURN(Transaction tx, BeginWrite());
+  absl::StatusOr<std::vector<EntryId>> ids = PurgeEntriesLocked(ns, filter);
+  RETURN_IF_ERROR(tx.Finish(ids.status()));
+  return ids;
+}
+
+absl::StatusOr<EntryProvenance> SqliteStore::LoadProvenance(
+    const std::string& ns, EntryId id) {
+  absl::MutexLock lock(&mu_);
+  return sqlite::SelectProvenance(*db_, ns, id);
+}
+
+absl::StatusOr<std::vector<RobotStats>> SqliteStore::LoadRobotStats(
+    const std::string& ns) {
+  absl::MutexLock lock(&mu_);
+  RETURN_IF_ERROR(RequireNamespace(ns));
+  return sqlite::SelectRobotStats(*db_, ns);
 }
 
 absl::Status SqliteStore::PruneOutcomes(absl::Time before) {

@@ -25,7 +25,7 @@ constexpr char kSelectNamespaces[] =
     "SELECT name, fingerprint, key_dim, value_shape, tau_levels, capacity, "
     "policy, policy_seed, default_t_hit, read_only, pending_ttl_ms, "
     "max_episode_entries, create_time_unix, commits, aborts, expired, "
-    "evictions, committed_entries_total, next_entry_id FROM namespaces "
+    "evictions, committed_entries_total, next_entry_id, purged FROM namespaces "
     "ORDER BY name";
 // Parameters: ?1 name, ?2..?12 the config (BindConfig), ?13 create time.
 constexpr char kInsertNamespace[] =
@@ -54,8 +54,9 @@ constexpr char kCountEvictions[] =
     "UPDATE namespaces SET evictions = evictions + ?2 WHERE name = ?1";
 
 constexpr char kInsertEntry[] =
-    "INSERT INTO entries (namespace, id, episode_id, step, key, value) "
-    "VALUES (?1, ?2, ?3, ?4, ?5, ?6)";
+    "INSERT INTO entries (namespace, id, episode_id, step, key, value, "
+    "robot_id, task, fingerprint, committed_at_ms) "
+    "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)";
 constexpr char kDeleteEntry[] =
     "DELETE FROM entries WHERE namespace = ?1 AND id = ?2";
 constexpr char kSelectEntries[] =
@@ -130,6 +131,7 @@ absl::StatusOr<StoredNamespace> ReadNamespace(const Statement& row) {
   ns.counters.evictions = row.ColumnInt(16);
   ns.counters.committed_entries_total = row.ColumnInt(17);
   ns.counters.next_entry_id = static_cast<EntryId>(row.ColumnInt(18));
+  ns.counters.purged = row.ColumnInt(19);
   return ns;
 }
 
@@ -240,6 +242,10 @@ absl::Status InsertEntry(Db& db, const std::string& ns,
       .Int(entry.step)
       .Blob(EncodeArray(entry.key))
       .Blob(EncodeArray(entry.value))
+      .Text(entry.robot_id)
+      .Text(entry.task)
+      .Text(entry.key_space_fingerprint)
+      .Int(absl::ToUnixMillis(entry.committed_at))
       .Run();
 }
 

@@ -8,6 +8,8 @@
 
 #include <cstdint>
 #include <functional>
+#include <map>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -61,6 +63,23 @@ absl::StatusOr<std::vector<EpisodeRecord>> SelectEpisodes(Db& db,
                                                           absl::Time since);
 // Outcomes decided before `before`, in every namespace.
 absl::Status DeleteEpisodesBefore(Db& db, absl::Time before);
+
+// ---- provenance (sqlite_provenance.cc) ----
+// Adds one decided episode of `rec.robot_id` to the robot's counters:
+// a commit with its entries, an abort or an expiry; and its steps, hits.
+absl::Status CountRobotOutcome(Db& db, const std::string& ns,
+                               const EpisodeRecord& rec, int64_t committed);
+// Ids and robots of the entries of `ns` matching `filter`, by id.
+absl::StatusOr<std::vector<std::pair<EntryId, std::string>>> SelectMatching(
+    Db& db, const std::string& ns, const PurgeFilter& filter);
+// Counts `per_robot` purged entries for each robot, and their sum for `ns`.
+absl::Status CountPurge(Db& db, const std::string& ns,
+                        const std::map<std::string, int64_t>& per_robot);
+// NOT_FOUND if `ns` has no entry `id`.
+absl::StatusOr<EntryProvenance> SelectProvenance(Db& db, const std::string& ns,
+                                                 EntryId id);
+absl::StatusOr<std::vector<RobotStats>> SelectRobotStats(Db& db,
+                                                         const std::string& ns);
 
 // ---- checkpoints ----
 absl::Status UpsertCheckpoint(Db& db, const std::string& ns,

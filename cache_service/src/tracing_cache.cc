@@ -133,6 +133,21 @@ class TracingCache final : public LocalCache {
     return inner_->GetStats(ns);
   }
 
+  absl::StatusOr<EntryProvenance> GetEntry(absl::string_view ns,
+                                           EntryId id) override {
+    return inner_->GetEntry(ns, id);
+  }
+  absl::StatusOr<std::vector<RobotStats>> ListRobotStats(
+      absl::string_view ns) override {
+    return inner_->ListRobotStats(ns);
+  }
+  // Purges are not recorded: a replay of a trace with purges in it keeps
+  // the purged entries.
+  absl::StatusOr<std::vector<EntryId>> Purge(
+      absl::string_view ns, const PurgeFilter& filter) override {
+    return inner_->Purge(ns, filter);
+  }
+
   absl::StatusOr<int64_t> ExpirePending() override {
     absl::StatusOr<int64_t> r = inner_->ExpirePending();
     ForgetSettled();

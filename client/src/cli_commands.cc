@@ -1,5 +1,7 @@
 #include "cli_commands.h"
 
+#include "provenance_commands.h"
+
 #include <functional>
 #include <map>
 
@@ -37,11 +39,12 @@ void PrintStats(const std::string& ns, const cache::NamespaceStats& s,
       "%s: entries %d / %d, pending %d episodes (%d entries)\n"
       "  lookups %d: hits %d, misses %d, hit rate %.1f%%, mean hit "
       "similarity %.4f\n"
-      "  commits %d (%d entries), aborts %d, expired %d, evictions %d\n",
+      "  commits %d (%d entries), aborts %d, expired %d, evictions %d, "
+      "purged %d\n",
       ns, s.entries, s.capacity, s.pending_episodes, s.pending_entries,
       s.hits + s.misses, s.hits, s.misses, 100 * s.hit_rate(),
       s.mean_hit_similarity(), s.commits, s.committed_entries_total, s.aborts,
-      s.expired, s.evictions);
+      s.expired, s.evictions, s.purged);
 }
 
 const char* StateName(cache::EpisodeState s) {
@@ -150,6 +153,9 @@ std::map<std::string, Command> Commands() {
          return absl::OkStatus();
        }},
       {"lookup", LookupCommand},
+      {"entry", EntryCommand},
+      {"robots", RobotsCommand},
+      {"purge", PurgeCommand},
       {"episode-open", EpisodeOpenCommand},
       {"stage", StageCommand},
       {"episode", [](CliContext& c) -> absl::Status {
@@ -207,6 +213,10 @@ const char* CacheCommandsUsage() {
          "  episode-open NAME ID [TASK]  open an episode for --robot\n"
          "  stage NAME ID STEP stage a random entry (--seed, --robot)\n"
          "  episode NAME ID    state of one episode\n"
+         "  entry NAME ID      where an entry came from: robot, episode, task, time\n"
+         "  robots NAME        per-robot entries, commits, aborts, purges, hits\n"
+         "  purge NAME         admin: remove the entries of --robot, --episode\n"
+         "                     and/or committed in [--committed_after, --committed_before)\n"
          "  commit NAME ID     commit an episode's staged entries (--robot)\n"
          "  abort NAME ID      discard an episode's staged entries (--robot)\n"
          "  session            scripted fleet session (see --session_*)\n"

@@ -20,6 +20,7 @@ struct CliContext {
   std::ostream* out = nullptr;
   uint64_t seed = 1;                  // random keys and values (lookup, stage)
   std::string robot_id;               // episode-open, stage, commit, abort
+  cache::PurgeFilter purge;           // from flags, for purge
 };
 
 // Runs `verb`; INVALID_ARGUMENT for an unknown verb or missing arguments.

@@ -159,6 +159,40 @@ class RemoteCache final : public cache::Cache {
     return FromProto(resp);
   }
 
+  absl::StatusOr<cache::EntryProvenance> GetEntry(absl::string_view ns,
+                                                  cache::EntryId id) override {
+    v1::GetEntryRequest req;
+    req.set_namespace_name(std::string(ns));
+    req.set_entry_id(id);
+    v1::EntryInfo resp;
+    RETURN_IF_ERROR(Call(&v1::CacheService::Stub::GetEntry, req, &resp));
+    return FromProto(resp);
+  }
+
+  absl::StatusOr<std::vector<cache::RobotStats>> ListRobotStats(
+      absl::string_view ns) override {
+    v1::ListRobotStatsRequest req;
+    req.set_namespace_name(std::string(ns));
+    v1::ListRobotStatsResponse resp;
+    RETURN_IF_ERROR(Call(&v1::CacheService::Stub::ListRobotStats, req, &resp));
+    std::vector<cache::RobotStats> out;
+    for (const v1::RobotStats& r : resp.robots()) out.push_back(FromProto(r));
+    return out;
+  }
+
+  // Not retried: a purge repeated after a lost answer would remove
+  // entries committed since.
+  absl::StatusOr<std::vector<cache::EntryId>> Purge(
+      absl::string_view ns, const cache::PurgeFilter& filter) override {
+    v1::PurgeRequest req;
+    ToProto(ns, filter, &req);
+    v1::PurgeResponse resp;
+    RETURN_IF_ERROR(Call(&v1::CacheService::Stub::Purge, req, &resp,
+                         options_.timeout, /*attempts=*/1));
+    return std::vector<cache::EntryId>(resp.entry_ids().begin(),
+                                       resp.entry_ids().end());
+  }
+
  private:
   // What encoding keys and values needs: immutable for a namespace's life.
   struct Layout {

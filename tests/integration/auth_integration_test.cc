@@ -151,7 +151,14 @@ TEST_F(AuthTest, MutualTlsGivesEachRoleItsCalls) {
   update.default_t_hit = 0.9f;
   EXPECT_EQ(server_cache->UpdateNamespace(kNs, update).status().code(),
             absl::StatusCode::kPermissionDenied);
-  EXPECT_EQ(*CacheAs(cache, Tls("admin"))->DropNamespace(kNs), 1);
+  cache::PurgeFilter arm1_entries;
+  arm1_entries.robot_id = "arm-1";
+  EXPECT_EQ(server_cache->Purge(kNs, arm1_entries).status().code(),
+            absl::StatusCode::kPermissionDenied);
+  std::unique_ptr<cache::Cache> admin = CacheAs(cache, Tls("admin"));
+  EXPECT_EQ(admin->ListRobotStats(kNs)->at(0).robot_id, "arm-1");
+  EXPECT_EQ(admin->Purge(kNs, arm1_entries)->size(), 1u);
+  EXPECT_EQ(*admin->DropNamespace(kNs), 0);
 }
 
 TEST_F(AuthTest, BearerTokensOverPlaintextLoopback) {

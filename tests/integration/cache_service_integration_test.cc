@@ -275,6 +275,41 @@ TEST_F(CacheServiceIntegrationTest, SigtermDrainsAndCommitsSurviveRestart) {
   EXPECT_EQ(r->value, e.value);
 }
 
+TEST_F(CacheServiceIntegrationTest, APurgeSurvivesKillNine) {
+  cache::StagedEntry bad = Entry(rng_, 0), good = Entry(rng_, 1);
+  ASSERT_TRUE(StageAs(*cache_, kNs, kFp, "ep-bad", {bad}, "arm-bad").ok());
+  ASSERT_TRUE(CommitAs(*cache_, kNs, "ep-bad", "", "arm-bad").ok());
+  ASSERT_TRUE(StageAs(*cache_, kNs, kFp, "ep-good", {good}, "arm-good").ok());
+  auto kept = CommitAs(*cache_, kNs, "ep-good", "", "arm-good");
+  ASSERT_TRUE(kept.ok());
+  cache::PurgeFilter f;
+  f.robot_id = "arm-bad";
+  auto purged = cache_->Purge(kNs, f);
+  ASSERT_TRUE(purged.ok()) << purged.status();
+  ASSERT_EQ(purged->size(), 1u);
+  ASSERT_TRUE(service_->Stop(SIGKILL).ok());  // acknowledged: must stick
+  ASSERT_TRUE(service_->Start().ok());
+  cache_ = service_->Client();
+  cache::LookupOptions exact;
+  exact.t_hit = 0.9999f;
+  EXPECT_FALSE(cache_->Lookup(kNs, kFp, bad.key, exact)->hit);
+  EXPECT_TRUE(cache_->Lookup(kNs, kFp, good.key, exact)->hit);
+  EXPECT_TRUE(absl::IsNotFound(cache_->GetEntry(kNs, (*purged)[0]).status()));
+  auto entry = cache_->GetEntry(kNs, kept->entry_ids[0]);
+  ASSERT_TRUE(entry.ok()) << entry.status();
+  EXPECT_EQ(entry->robot_id, "arm-good");
+  EXPECT_EQ(entry->episode_id, "ep-good");
+  EXPECT_EQ(entry->key_space_fingerprint, kFp);
+  auto stats = cache_->GetStats(kNs);
+  EXPECT_EQ(stats->purged, 1);
+  EXPECT_EQ(stats->entries, 1);
+  auto robots = cache_->ListRobotStats(kNs);
+  ASSERT_TRUE(robots.ok() && robots->size() == 2u);
+  EXPECT_EQ((*robots)[0].robot_id, "arm-bad");
+  EXPECT_EQ((*robots)[0].purged, 1);
+  EXPECT_EQ((*robots)[0].entries, 0);
+}
+
 TEST_F(CacheServiceIntegrationTest, LookupBatchAnswersInOrder) {
   cache::StagedEntry a = Entry(rng_, 0), b = Entry(rng_, 1);
   ASSERT_TRUE(StageAs(*cache_, kNs, kFp, "ep", {a, b}).ok());

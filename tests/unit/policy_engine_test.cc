@@ -148,6 +148,18 @@ class DownCache final : public cache::Cache {
   absl::StatusOr<cache::NamespaceStats> GetStats(absl::string_view) override {
     return Down<cache::NamespaceStats>();
   }
+  absl::StatusOr<cache::EntryProvenance> GetEntry(absl::string_view,
+                                                  cache::EntryId) override {
+    return Down<cache::EntryProvenance>();
+  }
+  absl::StatusOr<std::vector<cache::RobotStats>> ListRobotStats(
+      absl::string_view) override {
+    return Down<std::vector<cache::RobotStats>>();
+  }
+  absl::StatusOr<std::vector<cache::EntryId>> Purge(
+      absl::string_view, const cache::PurgeFilter&) override {
+    return Down<std::vector<cache::EntryId>>();
+  }
 };
 
 PredictInput Input(std::string episode, std::vector<float> state,

@@ -22,80 +22,10 @@
 #include "actioncache/cache/store.h"
 #include "actioncache/cache/types.h"
 #include "gtest/gtest.h"
+#include "sqlite_test_files.h"
 
 namespace actioncache::cache {
 namespace {
-
-// ---- Files and direct SQLite access ----------------------------------------
-
-void RemoveDbFiles(const std::string& path) {
-  for (const char* suffix : {"", "-wal", "-shm", "-journal"}) {
-    std::remove((path + suffix).c_str());
-  }
-}
-
-// A database path unique to this test, removed before and after it.
-class TempDb {
- public:
-  TempDb() {
-    static std::atomic<int> counter{0};
-    const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ =
-        absl::StrCat(::testing::TempDir(), "sqlite_store_", test->name(), "_",
-                     absl::ToUnixNanos(absl::Now()), "_", counter++, ".db");
-    RemoveDbFiles(path_);
-  }
-  ~TempDb() { RemoveDbFiles(path_); }
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
-};
-
-struct CloseRawDb {
-  void operator()(sqlite3* db) const { sqlite3_close_v2(db); }
-};
-using RawDb = std::unique_ptr<sqlite3, CloseRawDb>;
-
-RawDb OpenRaw(const std::string& path) {
-  sqlite3* db = nullptr;
-  EXPECT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
-  return RawDb(db);
-}
-
-void ExecRaw(sqlite3* db, const std::string& sql) {
-  char* error = nullptr;
-  EXPECT_EQ(sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &error), SQLITE_OK)
-      << sql << ": " << (error ? error : "");
-  sqlite3_free(error);
-}
-
-// Column 0 of the first row of `sql`, as text.
-std::string QueryRaw(const std::string& path, const std::string& sql) {
-  RawDb db = OpenRaw(path);
-  sqlite3_stmt* stmt = nullptr;
-  EXPECT_EQ(sqlite3_prepare_v2(db.get(), sql.c_str(), -1, &stmt, nullptr),
-            SQLITE_OK);
-  std::string out;
-  if (sqlite3_step(stmt) == SQLITE_ROW) {
-    out = reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0));
-  }
-  sqlite3_finalize(stmt);
-  return out;
-}
-
-// ---- Store helpers
-// -------------------------------------------------------------
-
-std::unique_ptr<Store> OpenStore(const std::string& path,
-                                 bool sync_full = true) {
-  SqliteStoreOptions options;
-  options.path = path;
-  options.sync_full = sync_full;
-  absl::StatusOr<std::unique_ptr<Store>> store = OpenSqliteStore(options);
-  EXPECT_TRUE(store.ok()) << store.status();
-  return store.ok() ? std::move(*store) : nullptr;
-}
 
 // Every field differs from its default; the floats include values that a
 // decimal or double round trip could change (a denormal, a float just above
@@ -707,12 +637,12 @@ TEST(SqliteStoreTest, FileIsInWalModeWithSchemaVersion) {
   std::unique_ptr<Store> store = OpenStore(db.path());
   ASSERT_NE(store, nullptr);
   EXPECT_EQ(QueryRaw(db.path(), "PRAGMA journal_mode"), "wal");
-  EXPECT_EQ(QueryRaw(db.path(), "PRAGMA user_version"), "1");
+  EXPECT_EQ(QueryRaw(db.path(), "PRAGMA user_version"), "2");
   EXPECT_EQ(QueryRaw(db.path(),
                      "SELECT count(*) FROM sqlite_master WHERE type = 'table' "
                      "AND name IN ('namespaces', 'entries', 'episodes', "
-                     "'checkpoints')"),
-            "4");
+                     "'robots', 'checkpoints')"),
+            "5");
 }
 
 TEST(SqliteStoreTest, RefusesFileWithOtherSchemaVersion) {
@@ -722,12 +652,12 @@ TEST(SqliteStoreTest, RefusesFileWithOtherSchemaVersion) {
     ASSERT_NE(store, nullptr);
     ASSERT_TRUE(store->CreateNamespace(MakeInfo("ns")).ok());
   }
-  ExecRaw(OpenRaw(db.path()).get(), "PRAGMA user_version = 2");
+  ExecRaw(OpenRaw(db.path()).get(), "PRAGMA user_version = 3");
   SqliteStoreOptions options;
   options.path = db.path();
   absl::StatusOr<std::unique_ptr<Store>> store = OpenSqliteStore(options);
   EXPECT_TRUE(absl::IsFailedPrecondition(store.status())) << store.status();
-  EXPECT_EQ(QueryRaw(db.path(), "PRAGMA user_version"), "2");  // untouched
+  EXPECT_EQ(QueryRaw(db.path(), "PRAGMA user_version"), "3");  // untouched
 }
 
 TEST(SqliteStoreTest, RefusesForeignDatabaseWithoutSchemaVersion) {

@@ -264,4 +264,39 @@ grpc::ServerUnaryReactor* CacheServiceImpl::GetStats(
   });
 }
 
+grpc::ServerUnaryReactor* CacheServiceImpl::GetEntry(
+    grpc::CallbackServerContext* ctx, const v1::GetEntryRequest* req,
+    v1::EntryInfo* resp) {
+  // Reads the store: off the callback threads.
+  return Offload(ctx, Access::kData, [req, resp](cache::Cache& c) -> absl::Status {
+    ASSIGN_OR_RETURN(cache::EntryProvenance e,
+                     c.GetEntry(req->namespace_name(), req->entry_id()));
+    ToProto(e, resp);
+    return absl::OkStatus();
+  });
+}
+
+grpc::ServerUnaryReactor* CacheServiceImpl::ListRobotStats(
+    grpc::CallbackServerContext* ctx, const v1::ListRobotStatsRequest* req,
+    v1::ListRobotStatsResponse* resp) {
+  return Offload(ctx, Access::kData, [req, resp](cache::Cache& c) -> absl::Status {
+    ASSIGN_OR_RETURN(std::vector<cache::RobotStats> robots,
+                     c.ListRobotStats(req->namespace_name()));
+    for (const cache::RobotStats& r : robots) ToProto(r, resp->add_robots());
+    return absl::OkStatus();
+  });
+}
+
+grpc::ServerUnaryReactor* CacheServiceImpl::Purge(
+    grpc::CallbackServerContext* ctx, const v1::PurgeRequest* req,
+    v1::PurgeResponse* resp) {
+  return Offload(ctx, Access::kAdmin, [req, resp](cache::Cache& c) -> absl::Status {
+    ASSIGN_OR_RETURN(std::vector<cache::EntryId> ids,
+                     c.Purge(req->namespace_name(), FromProto(*req)));
+    resp->set_purged_entries(static_cast<int64_t>(ids.size()));
+    resp->mutable_entry_ids()->Assign(ids.begin(), ids.end());
+    return absl::OkStatus();
+  });
+}
+
 }  // namespace actioncache::cache_grpc

@@ -131,6 +131,7 @@ void ToProto(const cache::NamespaceStats& s, v1::NamespaceStats* out) {
   out->set_expired(s.expired);
   out->set_evictions(s.evictions);
   out->set_committed_entries_total(s.committed_entries_total);
+  out->set_purged(s.purged);
 }
 
 cache::NamespaceStats FromProto(const v1::NamespaceStats& p) {
@@ -147,6 +148,7 @@ cache::NamespaceStats FromProto(const v1::NamespaceStats& p) {
   s.expired = p.expired();
   s.evictions = p.evictions();
   s.committed_entries_total = p.committed_entries_total();
+  s.purged = p.purged();
   return s;
 }
 
@@ -280,6 +282,69 @@ void ToProto(const std::vector<cache::EpisodeStep>& steps,
     step->set_episode_id(s.episode_id);
     step->set_robot_id(s.robot_id);
     step->set_step(s.step);
+  }
+}
+
+void ToProto(const cache::EntryProvenance& e, v1::EntryInfo* out) {
+  out->set_entry_id(e.id);
+  out->set_episode_id(e.episode_id);
+  out->set_step(e.step);
+  out->set_robot_id(e.robot_id);
+  out->set_task(e.task);
+  out->set_key_space_fingerprint(e.key_space_fingerprint);
+  out->set_commit_time_unix_ms(absl::ToUnixMillis(e.committed_at));
+}
+
+cache::EntryProvenance FromProto(const v1::EntryInfo& p) {
+  return {p.entry_id(),  p.episode_id(),
+          p.step(),      p.robot_id(),
+          p.task(),      p.key_space_fingerprint(),
+          absl::FromUnixMillis(p.commit_time_unix_ms())};
+}
+
+void ToProto(const cache::RobotStats& r, v1::RobotStats* out) {
+  out->set_robot_id(r.robot_id);
+  out->set_entries(r.entries);
+  out->set_commits(r.commits);
+  out->set_aborts(r.aborts);
+  out->set_expired(r.expired);
+  out->set_committed_entries_total(r.committed_entries_total);
+  out->set_purged(r.purged);
+  out->set_steps(r.steps);
+  out->set_hits(r.hits);
+}
+
+cache::RobotStats FromProto(const v1::RobotStats& p) {
+  return {p.robot_id(), p.entries(),
+          p.commits(),  p.aborts(),
+          p.expired(),  p.committed_entries_total(),
+          p.purged(),   p.steps(),
+          p.hits()};
+}
+
+cache::PurgeFilter FromProto(const v1::PurgeRequest& p) {
+  cache::PurgeFilter f;
+  if (p.has_robot_id()) f.robot_id = p.robot_id();
+  if (p.has_episode_id()) f.episode_id = p.episode_id();
+  if (p.has_committed_after_unix_ms()) {
+    f.committed_after = absl::FromUnixMillis(p.committed_after_unix_ms());
+  }
+  if (p.has_committed_before_unix_ms()) {
+    f.committed_before = absl::FromUnixMillis(p.committed_before_unix_ms());
+  }
+  return f;
+}
+
+void ToProto(absl::string_view ns, const cache::PurgeFilter& f,
+             v1::PurgeRequest* out) {
+  out->set_namespace_name(std::string(ns));
+  if (f.robot_id) out->set_robot_id(*f.robot_id);
+  if (f.episode_id) out->set_episode_id(*f.episode_id);
+  if (f.committed_after) {
+    out->set_committed_after_unix_ms(absl::ToUnixMillis(*f.committed_after));
+  }
+  if (f.committed_before) {
+    out->set_committed_before_unix_ms(absl::ToUnixMillis(*f.committed_before));
   }
 }
 

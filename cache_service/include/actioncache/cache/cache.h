@@ -83,6 +83,18 @@ class Cache {
   virtual absl::StatusOr<EpisodeInfo> GetEpisode(
       absl::string_view ns, absl::string_view episode_id) = 0;
   virtual absl::StatusOr<NamespaceStats> GetStats(absl::string_view ns) = 0;
+
+  // Provenance: where entry `id` came from (NOT_FOUND once it is gone).
+  virtual absl::StatusOr<EntryProvenance> GetEntry(absl::string_view ns,
+                                                   EntryId id) = 0;
+  // Every robot that has opened an episode of the namespace, by id.
+  virtual absl::StatusOr<std::vector<RobotStats>> ListRobotStats(
+      absl::string_view ns) = 0;
+  // Removes every committed entry matching `filter`, durably and at once
+  // (one transaction, like a commit), and drops them from the replacement
+  // policy. Returns their ids. INVALID_ARGUMENT for an empty filter.
+  virtual absl::StatusOr<std::vector<EntryId>> Purge(
+      absl::string_view ns, const PurgeFilter& filter) = 0;
 };
 
 // Options of the embedded (local) cache.

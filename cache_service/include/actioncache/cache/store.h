@@ -23,13 +23,18 @@
 
 namespace actioncache::cache {
 
-// One committed entry as stored.
+// One committed entry as stored, with its provenance (what ForEachEntry
+// returns leaves the provenance strings empty: recovery needs none).
 struct StoredEntry {
   EntryId id = 0;
   std::string episode_id;
   int64_t step = 0;
   std::vector<float> key;    // L2-normalised, key_dim floats
   std::vector<float> value;  // ValueSize() floats
+  std::string robot_id;
+  std::string task;
+  std::string key_space_fingerprint;
+  absl::Time committed_at;
 };
 
 // The outcome of an episode, kept so repeated Commit / Abort calls get the
@@ -42,7 +47,9 @@ struct EpisodeRecord {
   int64_t evicted = 0;             // evictions the commit caused
   int64_t discarded = 0;           // entries an abort or expiry dropped
   absl::Time decided_at;
-  // Kept in memory for replays; not stored, so empty after a restart.
+  // The owner and counts: added to the robot's durable counters by the
+  // transaction that records the outcome. Not kept with the outcome, so
+  // an outcome recovered after a restart has them empty.
   std::string robot_id;
   std::string task;
   EpisodeCounts counts;
@@ -56,6 +63,7 @@ struct DurableCounters {
   int64_t expired = 0;
   int64_t evictions = 0;
   int64_t committed_entries_total = 0;
+  int64_t purged = 0;
   EntryId next_entry_id = 1;  // ids are never reused
 };
 
@@ -92,6 +100,18 @@ class Store {
   // them as evictions.
   virtual absl::Status EvictEntries(const std::string& ns,
                                     const std::vector<EntryId>& ids) = 0;
+
+  // One durable transaction: deletes every entry of `ns` matching
+  // `filter`, counts them as purged (per namespace and per robot), and
+  // returns their ids.
+  virtual absl::StatusOr<std::vector<EntryId>> PurgeEntries(
+      const std::string& ns, const PurgeFilter& filter) = 0;
+  // NOT_FOUND if `ns` has no entry `id`.
+  virtual absl::StatusOr<EntryProvenance> LoadProvenance(const std::string& ns,
+                                                         EntryId id) = 0;
+  // Per-robot counters of `ns`, with each robot's visible entries.
+  virtual absl::StatusOr<std::vector<RobotStats>> LoadRobotStats(
+      const std::string& ns) = 0;
 
   // Calls `fn` for every entry of `ns` in increasing id order.
   virtual absl::Status ForEachEntry(

@@ -163,9 +163,44 @@ struct NamespaceStats {
   int64_t expired = 0;
   int64_t evictions = 0;
   int64_t committed_entries_total = 0;
+  int64_t purged = 0;  // entries removed by Purge
 
   double hit_rate() const;
   double mean_hit_similarity() const;
+};
+
+// Where a committed entry came from, recorded at its commit.
+struct EntryProvenance {
+  EntryId id = 0;
+  std::string episode_id;
+  int64_t step = 0;
+  std::string robot_id;
+  std::string task;
+  std::string key_space_fingerprint;
+  absl::Time committed_at;
+};
+
+// Which entries a purge removes: those matching every field that is set
+// (at least one must be). Times are commit times, [after, before).
+struct PurgeFilter {
+  std::optional<std::string> robot_id;
+  std::optional<std::string> episode_id;
+  std::optional<absl::Time> committed_after;
+  std::optional<absl::Time> committed_before;
+};
+
+// Per-robot counters of a namespace. entries is what is visible now; the
+// rest count since the namespace was created and survive restarts.
+struct RobotStats {
+  std::string robot_id;
+  int64_t entries = 0;
+  int64_t commits = 0;
+  int64_t aborts = 0;
+  int64_t expired = 0;
+  int64_t committed_entries_total = 0;
+  int64_t purged = 0;
+  int64_t steps = 0;  // of decided episodes, from tagged lookups
+  int64_t hits = 0;
 };
 
 // Changes UpdateNamespace may make; unset fields stay as they are.

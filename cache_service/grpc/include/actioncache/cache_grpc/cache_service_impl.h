@@ -45,7 +45,7 @@ struct CacheServiceOptions {
   // robot whose stages were lost (a replica died) sooner.
   absl::Duration stage_wait = absl::Seconds(2);
   // Who may call what (rpc/auth.h): data calls need the policy_server
-  // role, namespace update and drop the admin role. Not owned; null:
+  // role, namespace update and drop and purges the admin role. Not owned; null:
   // authentication off.
   const rpc::Authenticator* auth = nullptr;
 };
@@ -99,6 +99,15 @@ class CacheServiceImpl final : public v1::CacheService::CallbackService {
   grpc::ServerUnaryReactor* GetStats(grpc::CallbackServerContext* ctx,
                                      const v1::GetStatsRequest* req,
                                      v1::NamespaceStats* resp) override;
+  grpc::ServerUnaryReactor* GetEntry(grpc::CallbackServerContext* ctx,
+                                     const v1::GetEntryRequest* req,
+                                     v1::EntryInfo* resp) override;
+  grpc::ServerUnaryReactor* ListRobotStats(
+      grpc::CallbackServerContext* ctx, const v1::ListRobotStatsRequest* req,
+      v1::ListRobotStatsResponse* resp) override;
+  grpc::ServerUnaryReactor* Purge(grpc::CallbackServerContext* ctx,
+                                  const v1::PurgeRequest* req,
+                                  v1::PurgeResponse* resp) override;
 
  private:
   using Handler = std::function<absl::Status(cache::Cache&)>;

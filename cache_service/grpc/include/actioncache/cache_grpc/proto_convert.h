@@ -43,6 +43,15 @@ std::vector<cache::EpisodeStep> FromProto(
 void ToProto(const std::vector<cache::EpisodeStep>& steps,
              v1::LookupBatchRequest* out);
 
+// Provenance and purges.
+void ToProto(const cache::EntryProvenance& entry, v1::EntryInfo* out);
+cache::EntryProvenance FromProto(const v1::EntryInfo& proto);
+void ToProto(const cache::RobotStats& stats, v1::RobotStats* out);
+cache::RobotStats FromProto(const v1::RobotStats& proto);
+cache::PurgeFilter FromProto(const v1::PurgeRequest& proto);
+void ToProto(absl::string_view ns, const cache::PurgeFilter& filter,
+             v1::PurgeRequest* out);
+
 cache::PolicyKind FromProto(v1::ReplacementPolicy policy);
 v1::ReplacementPolicy ToProto(cache::PolicyKind kind);
 
