@@ -41,36 +41,24 @@ add_dependencies(server_surface_test cache_service)
 ac_add_test(cache_service_impl_test SOURCES cache_service_impl_test.cc
   LIBS ac_cache_grpc ac_client ac_rpc LABELS integration)
 
-if(ACTIONCACHE_WITH_TORCH)
-  ac_add_test(policy_server_integration_test
-    SOURCES policy_server_integration_test.cc
-    LIBS ac_cache_service_process ac_client ac_policy_grpc LABELS integration)
-  add_dependencies(policy_server_integration_test policy_server test_models)
-  target_compile_definitions(policy_server_integration_test PRIVATE
-    AC_POLICY_SERVER_BIN="$<TARGET_FILE:policy_server>"
-    AC_PYTHON_POLICY="${AC_TEST_MODELS}/python_policy.pt")
-endif()
-
-if(ACTIONCACHE_WITH_TORCH)
-  ac_add_test(replicas_integration_test
-    SOURCES replicas_integration_test.cc
-    LIBS ac_cache_service_process ac_client LABELS integration)
-  add_dependencies(replicas_integration_test policy_server test_models)
-  target_compile_definitions(replicas_integration_test PRIVATE
-    AC_POLICY_SERVER_BIN="$<TARGET_FILE:policy_server>"
-    AC_PYTHON_POLICY="${AC_TEST_MODELS}/python_policy.pt")
-endif()
-
-if(ACTIONCACHE_WITH_TORCH)
-  ac_add_test(auth_integration_test
-    SOURCES auth_integration_test.cc
-    LIBS ac_cache_service_process ac_client ac_rpc LABELS integration)
-  add_dependencies(auth_integration_test policy_server cache_service test_models)
-  target_compile_definitions(auth_integration_test PRIVATE
+# ac_add_policy_server_test(NAME): a test of policy_server replicas serving
+# the Python test policy on a cache_service (NAME.cc).
+function(ac_add_policy_server_test name)
+  ac_add_test(${name} SOURCES ${name}.cc
+    LIBS ac_cache_service_process ac_client ${ARGN} LABELS integration)
+  add_dependencies(${name} policy_server cache_service test_models)
+  target_compile_definitions(${name} PRIVATE
     AC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     AC_CACHE_SERVICE_BIN="$<TARGET_FILE:cache_service>"
     AC_POLICY_SERVER_BIN="$<TARGET_FILE:policy_server>"
     AC_PYTHON_POLICY="${AC_TEST_MODELS}/python_policy.pt")
+endfunction()
+
+if(ACTIONCACHE_WITH_TORCH)
+  ac_add_policy_server_test(policy_server_integration_test ac_policy_grpc)
+  ac_add_policy_server_test(replicas_integration_test)
+  ac_add_policy_server_test(replica_crash_test)
+  ac_add_policy_server_test(auth_integration_test ac_rpc)
 endif()
 
 if(ACTIONCACHE_WITH_TORCH)

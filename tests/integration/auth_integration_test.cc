@@ -15,7 +15,7 @@
 #include "actioncache/client/policy_client.h"
 #include "actioncache/rpc/auth.h"
 #include "cache_service_process.h"
-#include "test_observation.h"
+#include "python_test_policy.h"
 
 namespace actioncache::testing {
 namespace {
@@ -28,11 +28,7 @@ v1::Observation Obs(int step) {
 }
 
 std::vector<std::string> PolicyFlags(const std::string& cache_target) {
-  return {absl::StrCat("--model=", AC_PYTHON_POLICY),
-          absl::StrCat("--cache=", cache_target),
-          absl::StrCat("--cache_namespace=", kNs), "--key_dim=32",
-          "--density=0.25", "--t_hit=0.995", "--max_queue_delay_us=0",
-          "--lookup_timeout_ms=500"};
+  return PythonPolicyServerFlags(AC_PYTHON_POLICY, cache_target, kNs, "0.995");
 }
 
 class AuthTest : public ::testing::Test {

@@ -12,7 +12,7 @@
 #include "actioncache/client/policy_client.h"
 #include "actioncache/policy_grpc/jpeg.h"
 #include "cache_service_process.h"
-#include "test_observation.h"
+#include "python_test_policy.h"
 
 namespace actioncache::testing {
 namespace {

@@ -17,7 +17,7 @@
 #include "actioncache/client/policy_client.h"
 #include "actioncache/common/splitmix64.h"
 #include "cache_service_process.h"
-#include "test_observation.h"
+#include "python_test_policy.h"
 
 namespace actioncache::testing {
 namespace {
@@ -52,12 +52,7 @@ class ReplicasTest : public ::testing::Test {
       replicas_.push_back(std::make_unique<ServerProcess>(
           AC_POLICY_SERVER_BIN, "actioncache.v1.PolicyService", dir_,
           absl::StrCat("policy_server_", i),
-          std::vector<std::string>{
-              absl::StrCat("--model=", AC_PYTHON_POLICY),
-              absl::StrCat("--cache=", cache_->target()),
-              absl::StrCat("--cache_namespace=", kNs), "--key_dim=32",
-              "--density=0.25", "--t_hit=0.9999", "--max_queue_delay_us=0",
-              "--lookup_timeout_ms=500"}));
+          PythonPolicyServerFlags(AC_PYTHON_POLICY, cache_->target(), kNs)));
       ASSERT_TRUE(replicas_.back()->Start().ok()) << replicas_.back()->log_path();
       client::PolicyClientOptions o;
       o.channel.target = replicas_.back()->target();
