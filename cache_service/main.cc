@@ -39,6 +39,9 @@ ABSL_FLAG(int32_t, io_threads, 8,
 ABSL_FLAG(int32_t, max_message_bytes, 16 << 20,
           "largest request or response in bytes (RESOURCE_EXHAUSTED above)");
 ABSL_FLAG(int32_t, max_batch_keys, 4096, "most keys in one LookupBatch");
+ABSL_FLAG(bool, admin_creates_namespaces, false,
+          "with authentication on, only admins may create namespaces (by "
+          "default policy servers create the one their model needs)");
 ABSL_FLAG(int64_t, stage_wait_ms, 2000,
           "how long a Commit naming its staged steps waits for Stages still "
           "in flight from other policy servers before answering ABORTED");
@@ -127,6 +130,8 @@ int Serve() {
     return 1;
   }
   service_options.auth = auth->get();
+  service_options.admin_creates_namespaces =
+      absl::GetFlag(FLAGS_admin_creates_namespaces);
   actioncache::cache_grpc::CacheServiceImpl service(service_options);
   auto runner = actioncache::rpc::ServerRunner::Start(server_options, {&service});
   if (!runner.ok()) {

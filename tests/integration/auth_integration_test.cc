@@ -202,6 +202,31 @@ TEST_F(AuthTest, BearerTokensOverPlaintextLoopback) {
   EXPECT_EQ(info->robot_id, "arm-1");  // the token's identity, not the request's
 }
 
+TEST_F(AuthTest, OnlyAdminsCreateNamespacesWhenAsked) {
+  const std::string tokens = dir_ + "/tokens";
+  std::ofstream(tokens) << "server-token-0123456789 policy-0 policy_server\n"
+                        << "admin-token-0123456789 ops admin\n";
+  cache::NamespaceConfig config;
+  config.key_space_fingerprint = "fp";
+  config.key_dim = 4;
+  config.value_shape = {1, 1};
+  client::ChannelOptions server, admin;
+  server.bearer_token = "server-token-0123456789";
+  admin.bearer_token = "admin-token-0123456789";
+  {
+    CacheServiceProcess open(dir_, {absl::StrCat("--token_file=", tokens)});
+    ASSERT_TRUE(open.Start().ok());
+    EXPECT_TRUE(CacheAs(open, server)->CreateNamespace("a", config).ok());
+  }
+  CacheServiceProcess strict(dir_, {absl::StrCat("--token_file=", tokens),
+                                    "--admin_creates_namespaces"});
+  ASSERT_TRUE(strict.Start().ok());
+  EXPECT_EQ(CacheAs(strict, server)->CreateNamespace("b", config).status().code(),
+            absl::StatusCode::kPermissionDenied);
+  EXPECT_TRUE(CacheAs(strict, admin)->CreateNamespace("b", config).ok());
+  EXPECT_TRUE(CacheAs(strict, server)->GetNamespace("b").ok());
+}
+
 TEST_F(AuthTest, NoListeningBeyondLoopbackWithoutCredentials) {
   const std::vector<std::pair<std::string, std::vector<std::string>>> runs = {
       {AC_CACHE_SERVICE_BIN,

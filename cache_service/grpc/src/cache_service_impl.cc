@@ -35,6 +35,9 @@ void CacheServiceImpl::StartDraining() { draining_.store(true); }
 
 absl::Status CacheServiceImpl::Run(grpc::CallbackServerContext* ctx,
                                    Access access, const Handler& fn) {
+  if (access == Access::kCreate) {
+    access = options_.admin_creates_namespaces ? Access::kAdmin : Access::kData;
+  }
   if (options_.auth) {
     RETURN_IF_ERROR((access == Access::kAdmin
                          ? options_.auth->Authorize(*ctx, {})
@@ -75,7 +78,7 @@ grpc::ServerUnaryReactor* CacheServiceImpl::Offload(
 grpc::ServerUnaryReactor* CacheServiceImpl::CreateNamespace(
     grpc::CallbackServerContext* ctx, const v1::CreateNamespaceRequest* req,
     v1::Namespace* resp) {
-  return Offload(ctx, Access::kData, [req, resp](cache::Cache& c) -> absl::Status {
+  return Offload(ctx, Access::kCreate, [req, resp](cache::Cache& c) -> absl::Status {
     ASSIGN_OR_RETURN(cache::NamespaceConfig config, FromProto(req->config()));
     ASSIGN_OR_RETURN(cache::NamespaceInfo info,
                      c.CreateNamespace(req->name(), config));

@@ -48,6 +48,10 @@ struct CacheServiceOptions {
   // role, namespace update and drop and purges the admin role. Not owned; null:
   // authentication off.
   const rpc::Authenticator* auth = nullptr;
+  // With authentication on: CreateNamespace for admins only. Off, policy
+  // servers may create the namespace their model needs on first use (a
+  // create never changes an existing namespace).
+  bool admin_creates_namespaces = false;
 };
 
 class CacheServiceImpl final : public v1::CacheService::CallbackService {
@@ -111,8 +115,9 @@ class CacheServiceImpl final : public v1::CacheService::CallbackService {
 
  private:
   using Handler = std::function<absl::Status(cache::Cache&)>;
-  // kData: policy servers (and admins); kAdmin: admins only.
-  enum class Access { kData, kAdmin };
+  // kData: policy servers (and admins); kAdmin: admins only; kCreate:
+  // either, per admin_creates_namespaces.
+  enum class Access { kData, kAdmin, kCreate };
   // Runs `fn` now on the callback thread, or on the worker pool.
   grpc::ServerUnaryReactor* Inline(grpc::CallbackServerContext* ctx,
                                    Access access, Handler fn);
