@@ -23,6 +23,8 @@ find_package(absl REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
+# Optional: instruction tokenizers for models that read token ids.
+pkg_check_modules(SENTENCEPIECE IMPORTED_TARGET sentencepiece)
 find_package(spdlog REQUIRED)
 
 if(ACTIONCACHE_WITH_TORCH)

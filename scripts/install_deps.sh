@@ -10,6 +10,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libcpp-httplib-dev zlib1g-dev libssl-dev
   libtorch-dev libopenblas0-pthread python3-torch libjpeg62-turbo-dev
+  libsentencepiece-dev sentencepiece python3-sentencepiece
   python3 python3-grpcio
 )
 

@@ -15,11 +15,32 @@ target_link_libraries(ac_engine PUBLIC ac_common ac_cache absl::status absl::sta
   absl::strings absl::str_format absl::span PRIVATE OpenSSL::Crypto)
 set_source_files_properties(src/key_projection.cc PROPERTIES COMPILE_OPTIONS "-O3")
 
+# ac_tokenizer: instruction tokens with Debian's libsentencepiece-dev, for
+# models that read token ids. Without the library (e.g. an engine-only
+# build elsewhere), such models are refused at load with UNIMPLEMENTED.
+if(SENTENCEPIECE_FOUND)
+  # libsentencepiece exports its own copy of protobuf's internals, which
+  # clash with libprotobuf's in one process: it lives in a plugin that the
+  # tokenizer dlopens with its symbols kept private.
+  add_library(ac_spm_shim MODULE src/sentencepiece_shim.cc)
+  set_target_properties(ac_spm_shim PROPERTIES PREFIX "lib")
+  target_link_libraries(ac_spm_shim PRIVATE PkgConfig::SENTENCEPIECE)
+  add_library(ac_tokenizer src/tokenizer.cc src/sentencepiece_bridge.cc)
+  target_link_libraries(ac_tokenizer PUBLIC ac_engine PRIVATE ${CMAKE_DL_LIBS})
+  target_compile_definitions(ac_tokenizer PRIVATE
+    AC_SPM_SHIM="$<TARGET_FILE:ac_spm_shim>")
+  add_dependencies(ac_tokenizer ac_spm_shim)
+else()
+  message(STATUS "SentencePiece not found: models with a tokenizer will be refused")
+  add_library(ac_tokenizer src/tokenizer_unavailable.cc)
+  target_link_libraries(ac_tokenizer PUBLIC ac_engine)
+endif()
+
 # ac_engine_torch: the TorchScript model backend. The only target that
 # compiles against LibTorch headers.
 if(ACTIONCACHE_WITH_TORCH)
-  add_library(ac_engine_torch src/torchscript_backend.cc)
-  target_link_libraries(ac_engine_torch PUBLIC ac_engine PRIVATE ${TORCH_LIBRARIES}
-    ${CMAKE_DL_LIBS})
+  add_library(ac_engine_torch src/torchscript_backend.cc src/torchscript_metadata.cc)
+  target_link_libraries(ac_engine_torch PUBLIC ac_engine PRIVATE ac_tokenizer
+    ${TORCH_LIBRARIES} ${CMAKE_DL_LIBS})
   target_include_directories(ac_engine_torch PRIVATE ${TORCH_INCLUDE_DIRS})
 endif()

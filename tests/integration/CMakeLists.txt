@@ -51,7 +51,8 @@ function(ac_add_policy_server_test name)
     AC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     AC_CACHE_SERVICE_BIN="$<TARGET_FILE:cache_service>"
     AC_POLICY_SERVER_BIN="$<TARGET_FILE:policy_server>"
-    AC_PYTHON_POLICY="${AC_TEST_MODELS}/python_policy.pt")
+    AC_PYTHON_POLICY="${AC_TEST_MODELS}/python_policy.pt"
+    AC_TEST_MODELS="${AC_TEST_MODELS}")
 endfunction()
 
 if(ACTIONCACHE_WITH_TORCH)

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <fstream>
 #include <thread>
 
 #include "absl/strings/str_cat.h"
@@ -172,6 +173,38 @@ TEST_F(PolicyServerTest, CameraFramesMayArriveAsJpeg) {
   (*o.mutable_jpeg_images())["camera"] = "not a jpeg";
   EXPECT_EQ(c.Predict("ep-jpeg", 1, o).status().code(),
             absl::StatusCode::kInvalidArgument);
+}
+
+TEST_F(PolicyServerTest, AModelReadingTokensGetsThemFromTheServer) {
+  const std::string model = absl::StrCat(AC_TEST_MODELS, "/token_policy.pt");
+  if (!std::ifstream(model)) GTEST_SKIP() << "built without SentencePiece";
+  ServerProcess tokens(AC_POLICY_SERVER_BIN, "actioncache.v1.PolicyService",
+                       dir_, "token_server",
+                       PythonPolicyServerFlags(
+                           model, absl::StrCat("127.0.0.1:", cache_port_),
+                           "tokens", "0.999"));
+  ASSERT_TRUE(tokens.Start().ok()) << tokens.log_path();
+  client::PolicyClient c = Client(tokens);
+  auto obs = [](const std::string& instruction) {
+    v1::Observation o = PythonPolicyObservation({1, 2, 3, 4}, "");
+    o.mutable_tensors()->erase("camera");
+    o.set_instruction(instruction);
+    return o;
+  };
+  ASSERT_TRUE(c.StartEpisode("tok-1", "arm-1", "press").ok());
+  auto miss = c.Predict("tok-1", 0, obs("press the red button"));
+  ASSERT_TRUE(miss.ok()) << miss.status();
+  EXPECT_TRUE(miss->cache().staged());
+  auto end = c.EndEpisode("tok-1", "arm-1", v1::EPISODE_OUTCOME_SUCCESS);
+  ASSERT_TRUE(end.ok()) << end.status();
+  EXPECT_EQ(end->cache_entries(), 1);
+  ASSERT_TRUE(c.StartEpisode("tok-2", "arm-1", "press").ok());
+  auto hit = c.Predict("tok-2", 0, obs("press the red button"));
+  ASSERT_TRUE(hit.ok());
+  EXPECT_TRUE(hit->cache().hit());
+  auto other = c.Predict("tok-2", 1, obs("open the drawer"));
+  ASSERT_TRUE(other.ok());
+  EXPECT_FALSE(other->cache().hit());  // other tokens, another key
 }
 
 TEST_F(PolicyServerTest, BadRequestsGetPreciseCodes) {

@@ -23,7 +23,22 @@ add_custom_command(
   COMMAND make_cpp_policy ${AC_TEST_MODELS}/cpp_policy_retrained.pt 2.001
   DEPENDS make_cpp_policy
   COMMENT "torch::jit::Module::save cpp_policy_retrained.pt")
+set(AC_TOKEN_MODEL_FILES)
+find_program(AC_SPM_TRAIN spm_train)
+if(SENTENCEPIECE_FOUND AND AC_SPM_TRAIN)
+  # A tiny SentencePiece model trained here by spm_train, and a policy
+  # that reads token ids (tests of the server's tokenization).
+  set(AC_TOKEN_MODEL_FILES ${AC_TEST_MODELS}/token_policy.pt
+      ${AC_TEST_MODELS}/token_policy.spm.model
+      ${AC_TEST_MODELS}/token_policy_expected.tsv)
+  add_custom_command(
+    OUTPUT ${AC_TOKEN_MODEL_FILES}
+    COMMAND ${AC_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/make_token_policy.py
+            ${AC_TEST_MODELS}
+    DEPENDS make_token_policy.py
+    COMMENT "spm_train + torch.jit.save token_policy.pt")
+endif()
 add_custom_target(test_models ALL DEPENDS
   ${AC_TEST_MODELS}/python_policy.pt ${AC_TEST_MODELS}/cpp_policy.pt
-  ${AC_TEST_MODELS}/cpp_policy_retrained.pt)
+  ${AC_TEST_MODELS}/cpp_policy_retrained.pt ${AC_TOKEN_MODEL_FILES})
 set(AC_TEST_MODELS ${AC_TEST_MODELS} PARENT_SCOPE)

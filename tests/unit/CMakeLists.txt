@@ -15,7 +15,8 @@ if(ACTIONCACHE_WITH_TORCH)
   target_compile_definitions(torchscript_backend_test PRIVATE
     AC_PYTHON_POLICY="${AC_TEST_MODELS}/python_policy.pt"
     AC_CPP_POLICY="${AC_TEST_MODELS}/cpp_policy.pt"
-    AC_CPP_POLICY_RETRAINED="${AC_TEST_MODELS}/cpp_policy_retrained.pt")
+    AC_CPP_POLICY_RETRAINED="${AC_TEST_MODELS}/cpp_policy_retrained.pt"
+    AC_TEST_MODELS="${AC_TEST_MODELS}")
 endif()
 ac_add_test(policy_engine_test SOURCES policy_engine_test.cc LIBS ac_engine)
 if(ACTIONCACHE_BUILD_SERVICES)

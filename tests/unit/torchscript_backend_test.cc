@@ -8,6 +8,8 @@
 
 #include <cstring>
 #include <fstream>
+#include <iterator>
+#include <sstream>
 #include <thread>
 
 #include "actioncache/engine/flow_sampler.h"
@@ -195,6 +197,43 @@ TEST(TorchScriptBackendTest, OneChangedWeightIsAnotherKeySpace) {
   ASSERT_TRUE((*first)->PredictSync(in).ok());
   EXPECT_EQ((*second)->PredictSync(in).status().code(),
             absl::StatusCode::kFailedPrecondition);
+}
+
+// token_policy.pt's velocity returns the ids encode() was given.
+TEST(TorchScriptBackendTest, TheServerTokenizesAsSentencePieceDoes) {
+  const std::string dir = AC_TEST_MODELS;
+  std::ifstream expected(dir + "/token_policy_expected.tsv");
+  if (!expected) GTEST_SKIP() << "built without SentencePiece";
+  auto m = Load(dir + "/token_policy.pt");
+  ASSERT_TRUE(m);
+  EXPECT_EQ(m->info().prompt_length, 12);
+  std::vector<Observation> obs;
+  std::vector<std::vector<float>> want;
+  for (std::string line; std::getline(expected, line);) {
+    const size_t tab = line.find('\t');
+    Observation o;
+    o.tensors["state"] = Floats({1, 2, 3, 4}, {4});
+    o.instruction = line.substr(0, tab);
+    obs.push_back(std::move(o));
+    std::istringstream ids(line.substr(tab + 1));
+    want.emplace_back(std::istream_iterator<float>(ids),
+                      std::istream_iterator<float>());
+  }
+  ASSERT_EQ(want.size(), 5u);
+  std::vector<const Observation*> batch;  // five instructions, one call
+  for (const Observation& o : obs) batch.push_back(&o);
+  auto encoded = m->Encode(batch);
+  ASSERT_TRUE(encoded.ok()) << encoded.status();
+  const int n = static_cast<int>(batch.size());
+  std::vector<int> rows(n);
+  for (int i = 0; i < n; ++i) rows[i] = i;
+  std::vector<float> x(n * 12, 0.0f), tau(n, 0.0f), v(n * 12);
+  ASSERT_TRUE(m->Velocity(**encoded, rows, x, tau, absl::MakeSpan(v)).ok());
+  for (int i = 0; i < n; ++i) {
+    EXPECT_EQ(std::vector<float>(v.begin() + 12 * i, v.begin() + 12 * (i + 1)),
+              want[i])
+        << "instruction '" << obs[i].instruction << "'";
+  }
 }
 
 TEST(TorchScriptBackendTest, BadFilesAreErrorsNotCrashes) {

@@ -1,7 +1,6 @@
 // The only engine file that includes LibTorch. Every entry point catches
 // c10::Error (and std::exception) and returns a Status.
 #include "actioncache/engine/torchscript_backend.h"
-#include "actioncache/engine/weights_digest.h"
 
 #include <ATen/Parallel.h>
 #include <dlfcn.h>
@@ -15,6 +14,8 @@
 #include "absl/strings/str_join.h"
 #include "absl/synchronization/mutex.h"
 #include "actioncache/common/status_macros.h"
+#include "actioncache/engine/tokenizer.h"
+#include "torchscript_metadata.h"
 
 namespace actioncache::engine {
 namespace {
@@ -53,68 +54,17 @@ class TorchEncoded final : public EncodedBatch {
   int batch_;
 };
 
-// Reads the contract's metadata attributes.
-absl::StatusOr<ModelInfo> ReadInfo(const torch::jit::Module& m) {
-  ModelInfo info;
-  info.model_name = m.attr("model_name").toStringRef();
-  info.action_horizon = static_cast<int>(m.attr("action_horizon").toInt());
-  info.action_dim = static_cast<int>(m.attr("action_dim").toInt());
-  info.num_steps = static_cast<int>(m.attr("num_steps").toInt());
-  ASSIGN_OR_RETURN(info.time_convention,
-                   ParseTimeConvention(m.attr("time_convention").toStringRef()));
-  for (const c10::IValue& item : m.attr("observation_spec").toListRef()) {
-    const auto& tuple = item.toTupleRef().elements();
-    if (tuple.size() != 3) {
-      return absl::InvalidArgumentError(
-          "observation_spec entries must be (name, dtype, shape)");
-    }
-    TensorSpec spec;
-    spec.name = tuple[0].toStringRef();
-    ASSIGN_OR_RETURN(spec.dtype, ParseDType(tuple[1].toStringRef()));
-    for (const c10::IValue& dim : tuple[2].toListRef()) {
-      spec.shape.push_back(dim.toInt());
-    }
-    info.observation_spec.push_back(std::move(spec));
-  }
-  if (info.action_horizon < 1 || info.action_dim < 1 || info.num_steps < 1) {
-    return absl::InvalidArgumentError(
-        "action_horizon, action_dim and num_steps must be >= 1");
-  }
-  for (const char* method : {"encode", "velocity"}) {
-    if (!m.find_method(method)) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("model has no method '", method, "'"));
-    }
-  }
-  return info;
-}
-
-// WeightsDigest of every parameter and buffer, in the module's named
-// order, as contiguous host bytes.
-std::string DigestWeights(const torch::jit::Module& m) {
-  WeightsDigest d;
-  auto add = [&](const std::string& name, const at::Tensor& t) {
-    const at::Tensor host = t.detach().to(at::kCPU).contiguous();
-    const std::vector<int64_t> shape(host.sizes().begin(), host.sizes().end());
-    d.Add(name, c10::toString(host.scalar_type()), shape,
-          absl::string_view(static_cast<const char*>(host.data_ptr()),
-                            host.nbytes()));
-  };
-  for (const auto& p : m.named_parameters(/*recurse=*/true)) add(p.name, p.value);
-  for (const auto& b : m.named_buffers(/*recurse=*/true)) {
-    add("buffer:" + b.name, b.value);
-  }
-  return d.Finish();
-}
-
 // Thread-safety: the module is only read after loading; TorchScript
 // methods are reentrant for inference, so calls may run concurrently.
 // The device-side projection index is built once under projection_mu_.
 class TorchScriptBackend final : public ModelBackend {
  public:
   TorchScriptBackend(torch::jit::Module module, ModelInfo info,
-                     torch::Device device)
-      : module_(std::move(module)), info_(std::move(info)), device_(device) {
+                     torch::Device device, std::unique_ptr<Tokenizer> tokenizer)
+      : module_(std::move(module)),
+        info_(std::move(info)),
+        device_(device),
+        tokenizer_(std::move(tokenizer)) {
     for (const at::Tensor& p : module_.parameters()) {
       if (!p.is_cpu() || !p.is_contiguous()) continue;
       weights_.emplace_back(static_cast<const unsigned char*>(p.data_ptr()),
@@ -191,9 +141,14 @@ class TorchScriptBackend final : public ModelBackend {
                             absl::Span<const float> x,
                             absl::Span<const float> tau, absl::Span<float> v);
 
+  // "instruction_tokens" and "instruction_mask" of `rows` (tokenizer_).
+  absl::Status AddTokens(absl::Span<const Observation* const> batch,
+                         const std::vector<int>& rows, TensorDict& obs) const;
+
   torch::jit::Module module_;
   ModelInfo info_;
   const torch::Device device_;
+  const std::unique_ptr<Tokenizer> tokenizer_;  // null: instruction strings
   // The parameters' memory where it is on the CPU, for PrefetchHead.
   std::vector<std::pair<const unsigned char*, size_t>> weights_;
   std::atomic<unsigned char> prefetched_{0};
@@ -219,15 +174,35 @@ at::Tensor TorchScriptBackend::Stack(absl::Span<const Observation* const> batch,
   return out.to(device_);
 }
 
-// One encode() call for rows sharing an instruction.
+absl::Status TorchScriptBackend::AddTokens(
+    absl::Span<const Observation* const> batch, const std::vector<int>& rows,
+    TensorDict& obs) const {
+  const int64_t n = static_cast<int64_t>(rows.size());
+  const int64_t length = tokenizer_->options().prompt_length;
+  at::Tensor ids = torch::empty({n, length}, torch::kLong);
+  at::Tensor mask = torch::empty({n, length}, torch::kBool);
+  for (int64_t i = 0; i < n; ++i) {
+    ASSIGN_OR_RETURN(Prompt p, tokenizer_->Tokenize(batch[rows[i]]->instruction));
+    std::memcpy(ids[i].data_ptr(), p.ids.data(), length * sizeof(int64_t));
+    std::memcpy(mask[i].data_ptr(), p.mask.data(), length);  // bool is 1 byte
+  }
+  obs.insert("instruction_tokens", ids.to(device_));
+  obs.insert("instruction_mask", mask.to(device_));
+  return absl::OkStatus();
+}
+
+// One encode() call for rows sharing an instruction (all rows, for a
+// token model).
 absl::StatusOr<TensorDict> TorchScriptBackend::EncodeGroup(
     absl::Span<const Observation* const> batch, const std::vector<int>& rows) {
   TensorDict obs;
   for (const TensorSpec& spec : info_.observation_spec) {
     obs.insert(spec.name, Stack(batch, rows, spec));
   }
+  if (tokenizer_) RETURN_IF_ERROR(AddTokens(batch, rows, obs));
+  // A token model reads the ids; its rows may have different instructions.
   c10::IValue out = module_.get_method("encode")(
-      {obs, batch[rows[0]]->instruction});
+      {obs, tokenizer_ ? std::string() : batch[rows[0]]->instruction});
   TensorDict dict = c10::impl::toTypedDict<std::string, at::Tensor>(
       out.toGenericDict());
   if (!dict.contains("key_source")) {
@@ -249,10 +224,11 @@ absl::StatusOr<TensorDict> TorchScriptBackend::EncodeGroup(
 absl::StatusOr<std::unique_ptr<EncodedBatch>> TorchScriptBackend::EncodeImpl(
     absl::Span<const Observation* const> batch) {
   if (batch.empty()) return absl::InvalidArgumentError("empty batch");
-  // Models take one instruction per call: group rows by instruction.
+  // String models take one instruction per call: group rows by it.
   std::map<std::string, std::vector<int>> groups;
   for (size_t i = 0; i < batch.size(); ++i) {
-    groups[batch[i]->instruction].push_back(static_cast<int>(i));
+    groups[tokenizer_ ? "" : batch[i]->instruction].push_back(
+        static_cast<int>(i));
   }
   std::vector<TensorDict> parts;
   std::vector<int64_t> order;
@@ -401,8 +377,11 @@ absl::StatusOr<std::unique_ptr<ModelBackend>> LoadTorchScriptModel(
     ASSIGN_OR_RETURN(ModelInfo info, ReadInfo(module));
     info.device = options.device;
     info.weights_digest = DigestWeights(module);
-    backend = std::make_unique<TorchScriptBackend>(std::move(module),
-                                                   std::move(info), device);
+    ASSIGN_OR_RETURN(std::unique_ptr<Tokenizer> tokenizer,
+                     LoadModelTokenizer(module, options.path));
+    if (tokenizer) info.prompt_length = tokenizer->options().prompt_length;
+    backend = std::make_unique<TorchScriptBackend>(
+        std::move(module), std::move(info), device, std::move(tokenizer));
   } catch (const std::exception& e) {
     return TorchError(absl::StrCat("cannot load '", options.path, "'"), e);
   }

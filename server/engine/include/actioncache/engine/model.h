@@ -53,6 +53,9 @@ struct ModelInfo {
   // WeightsDigest of the parameters and buffers (part of the key space);
   // empty for a backend without weights.
   std::string weights_digest;
+  // Token models (tokenizer.h): L, the ids each instruction becomes; 0 for
+  // models that read the instruction string.
+  int prompt_length = 0;
 
   int chunk_size() const { return action_horizon * action_dim; }
 };

@@ -1,0 +1,85 @@
+// The model contract's metadata, read from a TorchScript module.
+#include "torchscript_metadata.h"
+
+#include <torch/script.h>
+
+#include "absl/strings/str_cat.h"
+#include "actioncache/common/status_macros.h"
+#include "actioncache/engine/flow_sampler.h"
+#include "actioncache/engine/weights_digest.h"
+
+namespace actioncache::engine {
+
+absl::StatusOr<ModelInfo> ReadInfo(const torch::jit::Module& m) {
+  ModelInfo info;
+  info.model_name = m.attr("model_name").toStringRef();
+  info.action_horizon = static_cast<int>(m.attr("action_horizon").toInt());
+  info.action_dim = static_cast<int>(m.attr("action_dim").toInt());
+  info.num_steps = static_cast<int>(m.attr("num_steps").toInt());
+  ASSIGN_OR_RETURN(info.time_convention,
+                   ParseTimeConvention(m.attr("time_convention").toStringRef()));
+  for (const c10::IValue& item : m.attr("observation_spec").toListRef()) {
+    const auto& tuple = item.toTupleRef().elements();
+    if (tuple.size() != 3) {
+      return absl::InvalidArgumentError(
+          "observation_spec entries must be (name, dtype, shape)");
+    }
+    TensorSpec spec;
+    spec.name = tuple[0].toStringRef();
+    ASSIGN_OR_RETURN(spec.dtype, ParseDType(tuple[1].toStringRef()));
+    for (const c10::IValue& dim : tuple[2].toListRef()) {
+      spec.shape.push_back(dim.toInt());
+    }
+    info.observation_spec.push_back(std::move(spec));
+  }
+  if (info.action_horizon < 1 || info.action_dim < 1 || info.num_steps < 1) {
+    return absl::InvalidArgumentError(
+        "action_horizon, action_dim and num_steps must be >= 1");
+  }
+  for (const char* method : {"encode", "velocity"}) {
+    if (!m.find_method(method)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("model has no method '", method, "'"));
+    }
+  }
+  return info;
+}
+
+std::string DigestWeights(const torch::jit::Module& m) {
+  WeightsDigest d;
+  auto add = [&](const std::string& name, const at::Tensor& t) {
+    const at::Tensor host = t.detach().to(at::kCPU).contiguous();
+    const std::vector<int64_t> shape(host.sizes().begin(), host.sizes().end());
+    d.Add(name, c10::toString(host.scalar_type()), shape,
+          absl::string_view(static_cast<const char*>(host.data_ptr()),
+                            host.nbytes()));
+  };
+  for (const auto& p : m.named_parameters(/*recurse=*/true)) add(p.name, p.value);
+  for (const auto& b : m.named_buffers(/*recurse=*/true)) {
+    add("buffer:" + b.name, b.value);
+  }
+  return d.Finish();
+}
+
+absl::StatusOr<std::unique_ptr<Tokenizer>> LoadModelTokenizer(
+    const torch::jit::Module& m, const std::string& model_path) {
+  if (!m.hasattr("tokenizer")) return std::unique_ptr<Tokenizer>();
+  if (!m.hasattr("prompt_length")) {
+    return absl::InvalidArgumentError(
+        "a model with a tokenizer must set prompt_length");
+  }
+  TokenizerOptions o;
+  o.prompt_length = static_cast<int>(m.attr("prompt_length").toInt());
+  if (m.hasattr("pad_token_id")) {
+    o.pad_id = static_cast<int>(m.attr("pad_token_id").toInt());
+  }
+  if (m.hasattr("add_bos")) o.add_bos = m.attr("add_bos").toBool();
+  const std::string name = m.attr("tokenizer").toStringRef();
+  const size_t slash = model_path.rfind('/');
+  const std::string dir =
+      slash == std::string::npos ? "." : model_path.substr(0, slash);
+  return LoadSentencePieceTokenizer(
+      name.empty() || name[0] == '/' ? name : dir + "/" + name, o);
+}
+
+}  // namespace actioncache::engine

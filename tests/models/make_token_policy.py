@@ -1,0 +1,101 @@
+"""Writes a TorchScript policy that reads instruction token ids, with the
+SentencePiece model it names, to test the server's tokenization.
+
+Trains a tiny SentencePiece model with spm_train on a few robot
+instructions, then writes, into OUT_DIR:
+  token_policy.pt            the policy (tokenizer, prompt_length = 12)
+  token_policy.spm.model     its SentencePiece model, beside it
+  token_policy_expected.tsv  instruction, then the 12 ids Python's
+                             sentencepiece gives it ([BOS] + ids, cut, 0-padded)
+
+The policy is analytic:
+  key_source = [ids * mask (12) as floats, state (4)]   -> D = 16
+  velocity   = the ids as floats, shaped [B, H = 4, A = 3], whatever x is
+so one velocity call shows the ids the server passed.
+
+Usage: python3 make_token_policy.py OUT_DIR
+"""
+import os
+import subprocess
+import sys
+from typing import Dict, List, Tuple
+
+import sentencepiece
+import torch
+
+PROMPT_LENGTH = 12
+CORPUS = [
+    "press the red button", "press the blue button", "open the drawer",
+    "close the drawer", "pick up the red block and place it on the plate",
+    "pick up the green block", "place the block in the bowl",
+    "push the button twice", "open the top drawer slowly",
+]
+SAMPLES = ["press the red button", "open the drawer",
+           "pick up the red block and place it on the plate and then go home",
+           "", "grab the purple sphere"]
+
+
+class TokenPolicy(torch.nn.Module):
+    model_name: str
+    action_horizon: int
+    action_dim: int
+    num_steps: int
+    time_convention: str
+    observation_spec: List[Tuple[str, str, List[int]]]
+    tokenizer: str
+    prompt_length: int
+    pad_token_id: int
+    add_bos: bool
+
+    def __init__(self):
+        super().__init__()
+        self.model_name = "token-test-policy"
+        self.action_horizon = 4
+        self.action_dim = 3
+        self.num_steps = 4
+        self.time_convention = "noise_at_0"
+        self.observation_spec = [("state", "float32", [4])]
+        self.tokenizer = "token_policy.spm.model"
+        self.prompt_length = PROMPT_LENGTH
+        self.pad_token_id = 0
+        self.add_bos = True
+
+    @torch.jit.export
+    def encode(self, obs: Dict[str, torch.Tensor],
+               instruction: str) -> Dict[str, torch.Tensor]:
+        ids = obs["instruction_tokens"].float()
+        mask = obs["instruction_mask"].float()
+        key_source = torch.cat([ids * mask, obs["state"]], dim=1)
+        return {"key_source": key_source, "ids": ids}
+
+    @torch.jit.export
+    def velocity(self, x: torch.Tensor, tau: torch.Tensor,
+                 cond: Dict[str, torch.Tensor]) -> torch.Tensor:
+        return cond["ids"].view(-1, 4, 3) + 0.0 * x
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return x
+
+
+def main(out_dir: str) -> None:
+    os.makedirs(out_dir, exist_ok=True)
+    corpus = os.path.join(out_dir, "token_policy_corpus.txt")
+    with open(corpus, "w") as f:
+        f.write("\n".join(CORPUS * 20) + "\n")
+    prefix = os.path.join(out_dir, "token_policy.spm")
+    subprocess.run(["spm_train", f"--input={corpus}", f"--model_prefix={prefix}",
+                    "--vocab_size=40", "--model_type=bpe",
+                    "--character_coverage=1.0", "--minloglevel=2"],
+                   check=True, stdout=subprocess.DEVNULL)
+    sp = sentencepiece.SentencePieceProcessor(model_file=prefix + ".model")
+    with open(os.path.join(out_dir, "token_policy_expected.tsv"), "w") as f:
+        for text in SAMPLES:
+            ids = ([sp.bos_id()] + sp.encode(text))[:PROMPT_LENGTH]
+            ids += [0] * (PROMPT_LENGTH - len(ids))
+            f.write(text + "\t" + " ".join(map(str, ids)) + "\n")
+    torch.jit.save(torch.jit.script(TokenPolicy()),
+                   os.path.join(out_dir, "token_policy.pt"))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])
