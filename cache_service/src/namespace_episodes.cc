@@ -18,6 +18,17 @@ EpisodeCounts NamespaceState::Pending::Counts() const {
   return c;
 }
 
+EpisodeInfo NamespaceState::Pending::Info(absl::string_view episode_id) const {
+  EpisodeInfo info;
+  info.episode_id = std::string(episode_id);
+  info.state = EpisodeState::kPending;
+  info.entries = static_cast<int64_t>(by_step.size());
+  info.robot_id = robot_id;
+  info.task = task;
+  info.counts = Counts();
+  return info;
+}
+
 absl::StatusOr<EpisodeInfo> NamespaceState::Open(const EpisodeStart& start) {
   RETURN_IF_ERROR(ValidateId("episode_id", start.episode_id));
   RETURN_IF_ERROR(ValidateOptionalId("robot_id", start.robot_id));
@@ -40,13 +51,7 @@ absl::StatusOr<EpisodeInfo> NamespaceState::Open(const EpisodeStart& start) {
         "episode '", start.episode_id, "' was started by another robot"));
   }
   p.last_touch = env_.clock->Now();
-  EpisodeInfo info;
-  info.episode_id = start.episode_id;
-  info.entries = static_cast<int64_t>(p.by_step.size());
-  info.robot_id = p.robot_id;
-  info.task = p.task;
-  info.counts = p.Counts();
-  return info;
+  return p.Info(start.episode_id);
 }
 
 absl::StatusOr<NamespaceState::Pending*> NamespaceState::FindOwned(
@@ -183,12 +188,7 @@ absl::StatusOr<EpisodeInfo> NamespaceState::GetEpisode(
     return info;
   }
   if (auto it = pending_.find(episode_id); it != pending_.end()) {
-    info.state = EpisodeState::kPending;
-    info.entries = static_cast<int64_t>(it->second.by_step.size());
-    info.robot_id = it->second.robot_id;
-    info.task = it->second.task;
-    info.counts = it->second.Counts();
-    return info;
+    return it->second.Info(episode_id);
   }
   return absl::NotFoundError(absl::StrCat("episode '", episode_id,
                                           "' is unknown in namespace '",

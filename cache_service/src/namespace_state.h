@@ -100,6 +100,7 @@ class NamespaceState {
     absl::Time last_touch;
     bool deciding = false;  // a Commit/Abort/expiry is writing its outcome
     EpisodeCounts Counts() const;
+    EpisodeInfo Info(absl::string_view episode_id) const;
   };
   struct Settings {
     float default_t_hit;
