@@ -9,6 +9,14 @@ endif()
 add_executable(projection_bench projection_bench.cc)
 target_link_libraries(projection_bench PRIVATE ac_engine absl::flags absl::flags_parse)
 
+if(ACTIONCACHE_WITH_TORCH)
+  # The engine alone on any model file: builds without gRPC, so also
+  # against a CUDA LibTorch (scripts/gpu_check.sh).
+  add_executable(engine_bench engine_bench.cc)
+  target_link_libraries(engine_bench PRIVATE ac_engine_torch ac_engine ac_cache
+    absl::flags absl::flags_parse absl::synchronization)
+endif()
+
 if(ACTIONCACHE_WITH_TORCH AND ACTIONCACHE_BUILD_SERVICES)
   add_executable(make_bench_policy models/make_bench_policy.cc)
   target_link_libraries(make_bench_policy PRIVATE ${TORCH_LIBRARIES})

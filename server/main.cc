@@ -8,6 +8,7 @@
 #include "absl/flags/flag.h"
 #include "actioncache/common/program_flags.h"
 #include "absl/strings/numbers.h"
+#include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "absl/synchronization/notification.h"
 #include "actioncache/cache/cache.h"
@@ -164,9 +165,15 @@ int Serve() {
     return 1;
   }
   const engine::ModelInfo& info = (*model)->info();
-  spdlog::info("model '{}' on {}: H={} A={} N={} D={}", info.model_name,
-               info.device, info.action_horizon, info.action_dim,
-               info.num_steps, info.key_source_dim);
+  spdlog::info("model '{}' on {}: H={} A={} (robot {}) N={} D={}",
+               info.model_name, info.device, info.action_horizon,
+               info.action_dim, info.robot_action_dim(), info.num_steps,
+               info.key_source_dim);
+  if (!info.key_ignores.empty()) {
+    spdlog::warn("the key does not depend on {}: observations that differ "
+                 "only there share keys and may hit each other's entries",
+                 absl::StrJoin(info.key_ignores, ", "));
+  }
   auto options = EngineOptionsFromFlags();
   auto cache = options.ok() ? OpenCache() : options.status();
   if (!cache.ok()) {

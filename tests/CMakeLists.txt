@@ -14,6 +14,19 @@ endfunction()
 
 if(ACTIONCACHE_WITH_TORCH)
   add_subdirectory(models)
+  # pytest over the Python export path (tests/python), with Debian's
+  # python3-torch and python3-pytest.
+  execute_process(COMMAND ${AC_SYSTEM_PYTHON} -c "import pytest, torch"
+                  RESULT_VARIABLE AC_NO_PYTEST OUTPUT_QUIET ERROR_QUIET)
+  if(AC_NO_PYTEST EQUAL 0)
+    add_test(NAME python_export_test
+             COMMAND ${AC_SYSTEM_PYTHON} -m pytest -q -p no:cacheprovider
+                     ${CMAKE_CURRENT_SOURCE_DIR}/python)
+    set_tests_properties(python_export_test PROPERTIES LABELS unit)
+  else()
+    message(STATUS "pytest or torch missing for ${AC_SYSTEM_PYTHON}: "
+                   "no Python tests")
+  endif()
 endif()
 add_subdirectory(unit)
 if(ACTIONCACHE_BUILD_SERVICES)

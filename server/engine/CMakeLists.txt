@@ -5,6 +5,7 @@ add_library(ac_engine
   src/fingerprint.cc
   src/flow_sampler.cc
   src/model.cc
+  src/model_checks.cc
   src/cache_binding.cc
   src/episode_calls.cc
   src/policy_engine.cc

@@ -60,6 +60,7 @@ if(ACTIONCACHE_WITH_TORCH)
   ac_add_policy_server_test(replicas_integration_test)
   ac_add_policy_server_test(replica_crash_test)
   ac_add_policy_server_test(auth_integration_test ac_rpc)
+  ac_add_policy_server_test(reference_vla_integration_test)
 endif()
 
 if(ACTIONCACHE_WITH_TORCH)

@@ -37,8 +37,40 @@ if(SENTENCEPIECE_FOUND AND AC_SPM_TRAIN)
             ${AC_TEST_MODELS}
     DEPENDS make_token_policy.py
     COMMENT "spm_train + torch.jit.save token_policy.pt")
+  # The pi0-shaped reference VLA (models/reference_vla), exported through
+  # client/python/actioncache/export.py: pi0 with the state in its key,
+  # pi0.5 integrating 0 -> 1, and pi0 whose key ignores the state.
+  set(AC_VLA_DIR ${PROJECT_SOURCE_DIR}/models/reference_vla)
+  set(AC_VLA_SOURCES ${AC_VLA_DIR}/export_reference_vla.py
+      ${AC_VLA_DIR}/pi0_reference.py ${AC_VLA_DIR}/stages.py
+      ${PROJECT_SOURCE_DIR}/client/python/actioncache/export.py)
+  foreach(vla "reference_vla" "reference_vla_pi05" "reference_vla_nostate")
+    set(args)
+    if(vla STREQUAL "reference_vla_pi05")
+      set(args --variant=pi05 --time_convention=noise_at_0)
+    elseif(vla STREQUAL "reference_vla_nostate")
+      set(args --no_state_in_key)
+    endif()
+    set(files ${AC_TEST_MODELS}/${vla}.pt ${AC_TEST_MODELS}/${vla}.spm.model
+        ${AC_TEST_MODELS}/${vla}_check.tsv)
+    add_custom_command(
+      OUTPUT ${files}
+      COMMAND ${AC_SYSTEM_PYTHON} ${AC_VLA_DIR}/export_reference_vla.py
+              ${AC_TEST_MODELS} --name=${vla} ${args}
+      DEPENDS ${AC_VLA_SOURCES}
+      COMMENT "export ${vla}.pt")
+    list(APPEND AC_TOKEN_MODEL_FILES ${files})
+  endforeach()
 endif()
+add_custom_command(
+  OUTPUT ${AC_TEST_MODELS}/state_key_liar.pt ${AC_TEST_MODELS}/kv_without_mask.pt
+  COMMAND ${AC_SYSTEM_PYTHON}
+          ${CMAKE_CURRENT_SOURCE_DIR}/make_contract_check_policies.py
+          ${AC_TEST_MODELS}
+  DEPENDS make_contract_check_policies.py
+  COMMENT "torch.jit.save state_key_liar.pt kv_without_mask.pt")
 add_custom_target(test_models ALL DEPENDS
   ${AC_TEST_MODELS}/python_policy.pt ${AC_TEST_MODELS}/cpp_policy.pt
-  ${AC_TEST_MODELS}/cpp_policy_retrained.pt ${AC_TOKEN_MODEL_FILES})
+  ${AC_TEST_MODELS}/cpp_policy_retrained.pt ${AC_TOKEN_MODEL_FILES}
+  ${AC_TEST_MODELS}/state_key_liar.pt ${AC_TEST_MODELS}/kv_without_mask.pt)
 set(AC_TEST_MODELS ${AC_TEST_MODELS} PARENT_SCOPE)

@@ -17,6 +17,11 @@ if(ACTIONCACHE_WITH_TORCH)
     AC_CPP_POLICY="${AC_TEST_MODELS}/cpp_policy.pt"
     AC_CPP_POLICY_RETRAINED="${AC_TEST_MODELS}/cpp_policy_retrained.pt"
     AC_TEST_MODELS="${AC_TEST_MODELS}")
+  ac_add_test(reference_vla_test SOURCES reference_vla_test.cc
+    LIBS ac_engine_torch absl::strings absl::str_format)
+  add_dependencies(reference_vla_test test_models)
+  target_compile_definitions(reference_vla_test PRIVATE
+    AC_TEST_MODELS="${AC_TEST_MODELS}")
 endif()
 ac_add_test(policy_engine_test SOURCES policy_engine_test.cc LIBS ac_engine)
 if(ACTIONCACHE_BUILD_SERVICES)

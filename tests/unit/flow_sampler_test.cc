@@ -149,5 +149,16 @@ TEST(GaussianNoiseTest, SeededAndStandardNormal) {
   EXPECT_EQ(GaussianNoise(3, 5).size(), 5u);  // odd lengths
 }
 
+// Pinned values, the same in client/python/actioncache/export.py's
+// gaussian_noise (tests/python/test_export.py), so Python reproduces a
+// served Predict's noise exactly.
+TEST(GaussianNoiseTest, GoldenValues) {
+  const std::vector<float> golden = {1.3649922609329224f, 0.14452122151851654f,
+                                     -0.39652398228645325f,
+                                     -0.22759631276130676f,
+                                     0.0044985259883105755f};
+  EXPECT_EQ(GaussianNoise(7, 5), golden);
+}
+
 }  // namespace
 }  // namespace actioncache::engine

@@ -107,6 +107,19 @@ bool TensorSpec::is_image() const {
   return dtype == DType::kUInt8 && shape.size() == 3 && shape[2] == 3;
 }
 
+std::vector<float> RobotActions(const ModelInfo& info,
+                                absl::Span<const float> chunk) {
+  const int a = info.action_dim, out = info.robot_action_dim();
+  if (out == a) return std::vector<float>(chunk.begin(), chunk.end());
+  std::vector<float> actions;
+  actions.reserve(info.robot_chunk_size());
+  for (int h = 0; h < info.action_horizon; ++h) {
+    const auto row = chunk.begin() + h * a;
+    actions.insert(actions.end(), row, row + out);
+  }
+  return actions;
+}
+
 absl::Status ValidateObservation(const ModelInfo& info,
                                  const Observation& obs) {
   if (obs.instruction.size() > kMaxInstructionBytes) {

@@ -376,7 +376,7 @@ void PolicyEngineImpl::RunBatch(std::vector<Pending>& batch) {
     if (answered[i]) return;
     const Pending& p = batch[i];
     PredictOutput out;
-    out.actions = r.actions;
+    out.actions = RobotActions(info, r.actions);
     out.cache.hit = plans[i].use_cache && plans[i].lookup.hit;
     out.cache.similarity = plans[i].use_cache ? plans[i].lookup.similarity : -1;
     out.cache.entry_id = plans[i].use_cache ? plans[i].lookup.entry_id : 0;

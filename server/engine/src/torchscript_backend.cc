@@ -42,12 +42,46 @@ at::ScalarType ToTorch(DType d) {
   return at::kFloat;
 }
 
+DType FromTorch(at::ScalarType t) {
+  switch (t) {
+    case at::kHalf: return DType::kFloat16;
+    case at::kBFloat16: return DType::kBFloat16;
+    case at::kDouble: return DType::kFloat64;
+    case at::kByte: return DType::kUInt8;
+    case at::kInt: return DType::kInt32;
+    case at::kLong: return DType::kInt64;
+    case at::kBool: return DType::kBool;
+    default: return DType::kFloat32;
+  }
+}
+
 class TorchEncoded final : public EncodedBatch {
  public:
   TorchEncoded(TensorDict outputs, int batch)
       : outputs_(std::move(outputs)), batch_(batch) {}
   int batch_size() const override { return batch_; }
   const TensorDict& outputs() const { return outputs_; }
+
+  std::vector<TensorSpec> Describe() const override {
+    std::vector<TensorSpec> specs;
+    for (const auto& kv : outputs_) {
+      const at::Tensor& t = kv.value();
+      specs.push_back({kv.key(), FromTorch(t.scalar_type()),
+                       {t.sizes().begin(), t.sizes().end()}});
+    }
+    return specs;
+  }
+
+  absl::StatusOr<std::vector<float>> HostKeySource() const override {
+    try {
+      const at::Tensor h =
+          outputs_.at("key_source").to(torch::kCPU, torch::kFloat).contiguous();
+      return std::vector<float>(h.data_ptr<float>(),
+                                h.data_ptr<float>() + h.numel());
+    } catch (const std::exception& e) {
+      return TorchError("key_source", e);
+    }
+  }
 
  private:
   TensorDict outputs_;  // includes "key_source"
@@ -335,22 +369,7 @@ absl::Status TorchScriptBackend::VelocityImpl(const TorchEncoded& encoded,
 }
 
 absl::Status TorchScriptBackend::WarmUp() {
-  Observation zero;
-  for (const TensorSpec& spec : info_.observation_spec) {
-    HostTensor t{spec.dtype, spec.shape, {}};
-    size_t n = DTypeSize(spec.dtype);
-    for (int64_t dim : spec.shape) n *= dim;
-    t.data.assign(n, '\0');
-    zero.tensors[spec.name] = std::move(t);
-  }
-  const Observation* batch[] = {&zero};
-  ASSIGN_OR_RETURN(std::unique_ptr<EncodedBatch> e, Encode(batch));
-  info_.key_source_dim =
-      static_cast<const TorchEncoded&>(*e).outputs().at("key_source").size(1);
-  std::vector<float> x(info_.chunk_size(), 0.0f), v(x.size());
-  const int rows[] = {0};
-  const float tau[] = {0.0f};
-  return Velocity(*e, rows, x, tau, absl::MakeSpan(v));
+  return WarmUpModel(*this, &info_);
 }
 
 // Sets the threads of the OpenBLAS LibTorch runs on (TorchScriptOptions::

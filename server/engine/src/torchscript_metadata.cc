@@ -36,6 +36,18 @@ absl::StatusOr<ModelInfo> ReadInfo(const torch::jit::Module& m) {
     return absl::InvalidArgumentError(
         "action_horizon, action_dim and num_steps must be >= 1");
   }
+  if (m.hasattr("output_action_dim")) {
+    info.output_action_dim =
+        static_cast<int>(m.attr("output_action_dim").toInt());
+    if (info.output_action_dim < 1 || info.output_action_dim > info.action_dim) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "output_action_dim must be in [1, action_dim = ", info.action_dim,
+          "]"));
+    }
+  }
+  if (m.hasattr("state_in_key")) {
+    info.state_in_key = m.attr("state_in_key").toBool();
+  }
   for (const char* method : {"encode", "velocity"}) {
     if (!m.find_method(method)) {
       return absl::InvalidArgumentError(

@@ -22,7 +22,7 @@ engine::PredictOptions FromProto(const v1::PredictOptions& p) {
 
 void ToProto(const engine::PredictOutput& out, const engine::ModelInfo& m,
              v1::PredictResponse* resp) {
-  rpc::EncodeFloat32(out.actions, {m.action_horizon, m.action_dim},
+  rpc::EncodeFloat32(out.actions, {m.action_horizon, m.robot_action_dim()},
                      resp->mutable_actions());
   v1::CacheDecision* c = resp->mutable_cache();
   c->set_hit(out.cache.hit);
@@ -198,7 +198,13 @@ grpc::ServerUnaryReactor* PolicyServiceImpl::GetPolicyInfo(
   const engine::EngineOptions& o = engine_->options();
   resp->set_model_name(model_.model_name);
   resp->set_action_horizon(model_.action_horizon);
-  resp->set_action_dim(model_.action_dim);
+  resp->set_action_dim(model_.robot_action_dim());
+  resp->set_model_action_dim(model_.action_dim);
+  resp->set_prompt_length(model_.prompt_length);
+  resp->set_state_in_key(model_.key_ignores.empty());
+  for (const std::string& name : model_.key_ignores) {
+    resp->add_key_ignores(name);
+  }
   resp->set_num_steps(engine_->num_steps());
   resp->set_time_convention(
       std::string(engine::TimeConventionName(model_.time_convention)));

@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -44,7 +45,12 @@ struct TensorSpec {
 struct ModelInfo {
   std::string model_name;
   int action_horizon = 0;  // H
-  int action_dim = 0;      // A
+  // A, the width velocity() integrates at and the cache stores; a real
+  // VLA pads the robot's actions to it (pi0: 32).
+  int action_dim = 0;
+  // The robot's width: answers carry the first output_action_dim of the A
+  // columns of each step (pi0 on an SO-101: 6 of 32); 0 means A.
+  int output_action_dim = 0;
   int num_steps = 0;       // N, the full NFE
   TimeConvention time_convention = TimeConvention::kNoiseAt0;
   std::vector<TensorSpec> observation_spec;
@@ -56,8 +62,18 @@ struct ModelInfo {
   // Token models (tokenizer.h): L, the ids each instruction becomes; 0 for
   // models that read the instruction string.
   int prompt_length = 0;
+  // The model's state_in_key attribute: its key_source depends on every
+  // non-image input (checked at load). Unset when the model says nothing.
+  std::optional<bool> state_in_key;
+  // Non-image inputs the warm-up found key_source not to depend on: poses
+  // that differ only there get the same key and may hit each other.
+  std::vector<std::string> key_ignores;
 
   int chunk_size() const { return action_horizon * action_dim; }
+  int robot_action_dim() const {
+    return output_action_dim > 0 ? output_action_dim : action_dim;
+  }
+  int robot_chunk_size() const { return action_horizon * robot_action_dim(); }
 };
 
 // A host tensor: little-endian, row-major bytes.
@@ -72,6 +88,11 @@ struct Observation {
   std::string instruction;
 };
 
+// The robot's actions (H x robot_action_dim) of a chunk of H x A: the
+// first robot_action_dim columns of each step.
+std::vector<float> RobotActions(const ModelInfo& info,
+                                absl::Span<const float> chunk);
+
 // INVALID_ARGUMENT unless `obs` has exactly the spec's names, each with
 // its dtype, shape and byte count, floating-point values all finite, and
 // an instruction of at most 4,096 bytes.
@@ -83,6 +104,13 @@ class EncodedBatch {
  public:
   virtual ~EncodedBatch() = default;
   virtual int batch_size() const = 0;
+  // Every output's name, dtype and shape (batch dim first), for the checks
+  // at load (WarmUpModel); empty where a backend cannot say.
+  virtual std::vector<TensorSpec> Describe() const { return {}; }
+  // key_source on the host, batch x D floats; UNIMPLEMENTED by default.
+  virtual absl::StatusOr<std::vector<float>> HostKeySource() const {
+    return absl::UnimplementedError("no host key_source");
+  }
 };
 
 // Thread-safety: implementations serialise their own calls; Encode,
@@ -112,6 +140,18 @@ class ModelBackend {
   // stay where they are).
   virtual void PrefetchHead(const absl::Notification& done) { (void)done; }
 };
+
+// What a backend runs once at load, on zero inputs, before serving:
+//  - encode() and velocity() twice each (TorchScript's profiling executor
+//    optimises a method on its second call; a robot's first Predict should
+//    not pay for it);
+//  - D, from key_source, into info->key_source_dim;
+//  - the KV convention: "kv.<i>.k" / "kv.<i>.v" [B, heads, L, dim] for
+//    i = 0..n-1 come with "prefix_pad_mask" bool [B, L];
+//  - which non-image float inputs key_source depends on (each set to 1 in
+//    turn): the others go to info->key_ignores. FAILED_PRECONDITION when
+//    the model declares state_in_key and the key ignores one of them.
+absl::Status WarmUpModel(ModelBackend& model, ModelInfo* info);
 
 }  // namespace actioncache::engine
 

@@ -9,11 +9,14 @@
 //   attributes model_name: str, action_horizon: int, action_dim: int,
 //       num_steps: int, time_convention: str ("noise_at_0"/"noise_at_1"),
 //       observation_spec: List[Tuple[str, str, List[int]]]
-//       (name, dtype name such as "float32" or "uint8", shape without B).
+//       (name, dtype name such as "float32" or "uint8", shape without B);
+//   optionally output_action_dim: int (the robot's width when A is
+//       padded), state_in_key: bool, and the tokenizer attributes
+//       (tokenizer.h).
 //
-// Loading runs one warm-up encode and velocity on zero inputs, which
-// measures D and checks the output shapes, so a broken model fails at
-// start-up rather than on a robot's first call. LibTorch exceptions never
+// Loading runs WarmUpModel (model.h): each method twice on zero inputs,
+// which measures D and checks the output shapes and the KV convention, so
+// a broken model fails at start-up rather than on a robot's first call. LibTorch exceptions never
 // leave the backend: every failure is an absl::Status.
 #ifndef ACTIONCACHE_ENGINE_TORCHSCRIPT_BACKEND_H_
 #define ACTIONCACHE_ENGINE_TORCHSCRIPT_BACKEND_H_

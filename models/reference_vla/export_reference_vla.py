@@ -1,0 +1,155 @@
+"""Builds the pi0-shaped reference VLA (random, seeded weights), trains its
+SentencePiece tokenizer with spm_train, exports it to the policy_server
+model contract and checks the export against eager PyTorch.
+
+Writes into OUT_DIR:
+  NAME.pt            the model file (TorchScript, per-stage traces)
+  NAME.spm.model     its tokenizer, beside it
+  NAME_check.tsv     one line per check observation, for the server tests:
+                     instruction, image seed, state (6, comma-separated),
+                     noise seed, then the eager actions (H x 6) for the
+                     server's noise of that seed
+and prints the model's size and the largest eager-vs-served difference.
+
+Usage:
+  python3 export_reference_vla.py OUT_DIR [--variant=pi0|pi05]
+      [--time_convention=noise_at_1|noise_at_0] [--name=reference_vla]
+      [--no_state_in_key] [--seed=0]
+"""
+import argparse
+import os
+import subprocess
+import sys
+
+import torch
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, "..", "..", "client", "python"))
+sys.path.insert(0, HERE)
+
+from actioncache import export  # noqa: E402
+from pi0_reference import Config, ReferenceVLA  # noqa: E402
+from stages import PrefixStage, StepStage  # noqa: E402
+
+CORPUS = [
+    "press the red button", "press the blue button", "press the green button",
+    "open the drawer", "close the drawer", "open the top drawer slowly",
+    "pick up the red block and place it on the plate",
+    "pick up the green block", "place the block in the bowl",
+    "push the button twice", "move the arm to the left",
+]
+CHECKS = [("press the red button", 1, [0.1, -0.2, 0.3, 0.0, 0.5, -0.4], 11),
+          ("open the drawer", 2, [-0.3, 0.2, 0.1, 0.7, -0.5, 0.2], 12),
+          ("pick up the green block and place it on the plate", 3,
+           [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], 13),
+          ("press the red button", 1, [0.4, 0.4, -0.1, 0.2, 0.0, 0.3], 14)]
+
+
+def train_tokenizer(out_dir: str, name: str, vocab: int) -> str:
+    corpus = os.path.join(out_dir, name + "_corpus.txt")
+    with open(corpus, "w") as f:
+        f.write("\n".join(CORPUS * 20) + "\n")
+    prefix = os.path.join(out_dir, name + ".spm")
+    subprocess.run(["spm_train", f"--input={corpus}",
+                    f"--model_prefix={prefix}", f"--vocab_size={vocab}",
+                    "--model_type=bpe", "--character_coverage=1.0",
+                    "--minloglevel=2"], check=True, stdout=subprocess.DEVNULL)
+    return prefix + ".model"
+
+
+def check_image(seed: int, size: int) -> torch.Tensor:
+    """A deterministic uint8 [size, size, 3] picture (the C++ tests draw the
+    same): pixel (y, x, c) = (7 y + 13 x + 29 c + 31 seed) mod 256."""
+    y = torch.arange(size)[:, None, None]
+    x = torch.arange(size)[None, :, None]
+    c = torch.arange(3)[None, None, :]
+    return ((7 * y + 13 * x + 29 * c + 31 * seed) % 256).to(torch.uint8)
+
+
+def tokenize(sp, text: str, length: int):
+    ids = ([sp.bos_id()] + sp.encode(text))[:length]
+    mask = [True] * len(ids) + [False] * (length - len(ids))
+    return ids + [0] * (length - len(ids)), mask
+
+
+def observations(cfg: Config, sp, checks) -> dict:
+    toks = [tokenize(sp, c[0], cfg.prompt_length) for c in checks]
+    obs = {cam: torch.stack([check_image(c[1], cfg.image_size)
+                             for c in checks]) for cam in cfg.cameras}
+    obs["observation.state"] = torch.tensor([c[2] for c in checks])
+    obs["instruction_tokens"] = torch.tensor([t[0] for t in toks])
+    obs["instruction_mask"] = torch.tensor([t[1] for t in toks])
+    return obs
+
+
+def metadata(cfg: Config, name: str, state_in_key: bool, tokenizer: str):
+    spec = [(cam, "uint8", [cfg.image_size, cfg.image_size, 3])
+            for cam in cfg.cameras]
+    spec.append(("observation.state", "float32", [cfg.state_dim]))
+    return export.ContractMetadata(
+        model_name=name, action_horizon=cfg.horizon,
+        action_dim=cfg.max_action_dim, output_action_dim=cfg.action_dim,
+        num_steps=cfg.num_steps, time_convention=cfg.time_convention,
+        observation_spec=spec, tokenizer=tokenizer,
+        prompt_length=cfg.prompt_length, state_in_key=state_in_key)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("out_dir")
+    ap.add_argument("--variant", default="pi0", choices=["pi0", "pi05"])
+    ap.add_argument("--time_convention", default="noise_at_1",
+                    choices=["noise_at_1", "noise_at_0"])
+    ap.add_argument("--name", default="reference_vla")
+    ap.add_argument("--no_state_in_key", action="store_true")
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+    os.makedirs(args.out_dir, exist_ok=True)
+    torch.manual_seed(args.seed)
+    torch.set_num_threads(1)
+
+    import sentencepiece
+    cfg = Config(variant=args.variant, time_convention=args.time_convention)
+    spm = train_tokenizer(args.out_dir, args.name, cfg.vocab_size)
+    sp = sentencepiece.SentencePieceProcessor(model_file=spm)
+    model = ReferenceVLA(cfg).eval()
+    # pi0.5's prefix sees the state already; pi0's needs it appended.
+    state_in_key = args.variant == "pi05" or not args.no_state_in_key
+    prefix = PrefixStage(model, state_in_key=state_in_key and
+                         args.variant == "pi0")
+    meta = metadata(cfg, args.name, state_in_key, os.path.basename(spm))
+    obs = observations(cfg, sp, CHECKS)
+    path = os.path.join(args.out_dir, args.name + ".pt")
+    module = export.export_policy(prefix, StepStage(model), obs, meta, path)
+
+    chunk = cfg.horizon * cfg.max_action_dim
+    noise = torch.stack([export.gaussian_noise(c[3], chunk) for c in CHECKS]
+                        ).view(len(CHECKS), cfg.horizon, cfg.max_action_dim)
+
+    def eager(o, z):
+        imgs = [o[c] for c in cfg.cameras]
+        return model.sample_actions(imgs, o["instruction_tokens"],
+                                    o["instruction_mask"],
+                                    o["observation.state"], z)
+
+    err = export.max_export_error(eager, module, obs, noise)
+    with torch.no_grad():
+        actions = eager(obs, noise)
+    with open(os.path.join(args.out_dir, args.name + "_check.tsv"), "w") as f:
+        for c, a in zip(CHECKS, actions):
+            f.write("\t".join([c[0], str(c[1]), ",".join(map(str, c[2])),
+                               str(c[3]),
+                               " ".join(f"{v:.9g}" for v in a.flatten())])
+                    + "\n")
+    params = sum(p.numel() for p in model.parameters())
+    print(f"{args.name}: {args.variant}, {cfg.time_convention}, "
+          f"{params} parameters ({os.path.getsize(path)} bytes), "
+          f"prefix {cfg.prefix_length} tokens, D = "
+          f"{module.encode(obs, '')['key_source'].shape[1]}, "
+          f"max |eager - served| = {err:.3g}")
+    if err > 1e-4:
+        sys.exit(f"export differs from eager PyTorch by {err}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,74 @@
+"""Writes two small TorchScript policies that break the model contract's
+load-time checks, so tests can see the server refuse them:
+
+  state_key_liar.pt  declares state_in_key, but its key_source is made
+                     from the camera only
+  kv_without_mask.pt returns a KV cache ("kv.0.k", "kv.0.v") with no
+                     "prefix_pad_mask" beside it
+
+Both read state float32 [4] and camera uint8 [8, 8, 3]; H = 4, A = 3.
+
+Usage: python3 make_contract_check_policies.py OUT_DIR
+"""
+import os
+import sys
+from typing import Dict, List, Tuple
+
+import torch
+
+Tensor = torch.Tensor
+
+
+class CheckPolicy(torch.nn.Module):
+    model_name: str
+    action_horizon: int
+    action_dim: int
+    num_steps: int
+    time_convention: str
+    observation_spec: List[Tuple[str, str, List[int]]]
+    state_in_key: bool
+    with_mask: bool
+
+    def __init__(self, name: str, with_mask: bool):
+        super().__init__()
+        self.model_name = name
+        self.action_horizon = 4
+        self.action_dim = 3
+        self.num_steps = 4
+        self.time_convention = "noise_at_1"
+        self.observation_spec = [("state", "float32", [4]),
+                                 ("camera", "uint8", [8, 8, 3])]
+        self.state_in_key = True
+        self.with_mask = with_mask
+
+    @torch.jit.export
+    def encode(self, obs: Dict[str, Tensor],
+               instruction: str) -> Dict[str, Tensor]:
+        pixels = obs["camera"].float().flatten(1) / 255.0
+        b = pixels.shape[0]
+        kv = pixels.view(b, 1, 64, 3)
+        out = {"key_source": pixels, "kv.0.k": kv, "kv.0.v": kv,
+               "state": obs["state"]}
+        if self.with_mask:
+            out["prefix_pad_mask"] = torch.ones(b, 64, dtype=torch.bool)
+        return out
+
+    @torch.jit.export
+    def velocity(self, x: Tensor, tau: Tensor,
+                 cond: Dict[str, Tensor]) -> Tensor:
+        return -x + cond["state"][:, None, :3]
+
+    def forward(self, x: Tensor) -> Tensor:
+        return x
+
+
+def main(out_dir: str) -> None:
+    os.makedirs(out_dir, exist_ok=True)
+    torch.jit.save(torch.jit.script(CheckPolicy("state-key-liar", True)),
+                   os.path.join(out_dir, "state_key_liar.pt"))
+    torch.jit.save(torch.jit.script(CheckPolicy("kv-without-mask", False)),
+                   os.path.join(out_dir, "kv_without_mask.pt"))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])
