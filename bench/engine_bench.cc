@@ -26,7 +26,7 @@
 #include "actioncache/cache/cache.h"
 #include "actioncache/common/splitmix64.h"
 #include "actioncache/engine/policy_engine.h"
-#include "actioncache/engine/torchscript_backend.h"
+#include "actioncache/engine/model_file.h"
 
 ABSL_FLAG(std::string, model, "", "model file (required)");
 ABSL_FLAG(std::string, device, "cpu", "cpu or cuda:N");
@@ -210,11 +210,11 @@ void Robots(engine::ModelBackend& model, cache::Cache* store, int repeats) {
 
 int main(int argc, char** argv) {
   absl::ParseCommandLine(argc, argv);
-  engine::TorchScriptOptions to{absl::GetFlag(FLAGS_model),
+  engine::ModelFileOptions to{absl::GetFlag(FLAGS_model),
                                 absl::GetFlag(FLAGS_device),
                                 absl::GetFlag(FLAGS_threads)};
   const absl::Time t0 = absl::Now();
-  auto model = engine::LoadTorchScriptModel(to);
+  auto model = engine::LoadModelFile(to);
   if (!model.ok()) {
     std::fprintf(stderr, "%s\n", model.status().ToString().c_str());
     return 1;

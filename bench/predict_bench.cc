@@ -219,7 +219,7 @@ double Throughput(engine::ModelBackend& model, bool batching, int robots,
 
 int main(int argc, char** argv) {
   absl::ParseCommandLine(argc, argv);
-  engine::TorchScriptOptions to{AC_BENCH_POLICY, "cpu",
+  engine::ModelFileOptions to{AC_BENCH_POLICY, "cpu",
                                 absl::GetFlag(FLAGS_threads)};
   to.blas_threads = absl::GetFlag(FLAGS_blas_threads);
   auto model = engine::LoadTorchScriptModel(to);

@@ -14,7 +14,7 @@
 #include "actioncache/cache/cache.h"
 #include "actioncache/client/remote_cache.h"
 #include "actioncache/engine/policy_engine.h"
-#include "actioncache/engine/torchscript_backend.h"
+#include "actioncache/engine/model_file.h"
 #include "actioncache/policy_grpc/policy_service_impl.h"
 #include "actioncache/common/status_macros.h"
 #include "actioncache/rpc/auth_flags.h"
@@ -155,11 +155,11 @@ void Maintain(cache::LocalCache* local, absl::Notification* stop) {
 
 int Serve() {
   actioncache::rpc::BlockShutdownSignals();
-  engine::TorchScriptOptions to{absl::GetFlag(FLAGS_model),
+  engine::ModelFileOptions to{absl::GetFlag(FLAGS_model),
                                 absl::GetFlag(FLAGS_device),
                                 absl::GetFlag(FLAGS_threads)};
   to.blas_threads = absl::GetFlag(FLAGS_blas_threads);
-  auto model = engine::LoadTorchScriptModel(to);
+  auto model = engine::LoadModelFile(to);
   if (!model.ok()) {
     spdlog::critical("{}", model.status().ToString());
     return 1;

@@ -5,6 +5,8 @@ model contract and checks the export against eager PyTorch.
 Writes into OUT_DIR:
   NAME.pt            the model file (TorchScript, per-stage traces)
   NAME.spm.model     its tokenizer, beside it
+  NAME_package_metadata.tsv  the contract an AOTInductor package of the
+                     model carries (key, tab, value), what --aoti writes
   NAME_check.tsv     one line per check observation, for the server tests:
                      instruction, image seed, state (6, comma-separated),
                      noise seed, then the eager actions (H x 6) for the
@@ -14,7 +16,11 @@ and prints the model's size and the largest eager-vs-served difference.
 Usage:
   python3 export_reference_vla.py OUT_DIR [--variant=pi0|pi05]
       [--time_convention=noise_at_1|noise_at_0] [--name=reference_vla]
-      [--no_state_in_key] [--seed=0]
+      [--no_state_in_key] [--seed=0] [--aoti] [--device=cpu]
+
+--aoti also writes NAME.pt2, an AOTInductor package of the same stages
+(torch >= 2.6, with a C++ compiler; CUDA when --device=cuda). --device
+runs the model there (the TorchScript file then loads on that device).
 """
 import argparse
 import os
@@ -103,6 +109,8 @@ def main() -> None:
     ap.add_argument("--name", default="reference_vla")
     ap.add_argument("--no_state_in_key", action="store_true")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--aoti", action="store_true")
+    ap.add_argument("--device", default="cpu")
     args = ap.parse_args()
     os.makedirs(args.out_dir, exist_ok=True)
     torch.manual_seed(args.seed)
@@ -112,19 +120,21 @@ def main() -> None:
     cfg = Config(variant=args.variant, time_convention=args.time_convention)
     spm = train_tokenizer(args.out_dir, args.name, cfg.vocab_size)
     sp = sentencepiece.SentencePieceProcessor(model_file=spm)
-    model = ReferenceVLA(cfg).eval()
+    model = ReferenceVLA(cfg).eval().to(args.device)
     # pi0.5's prefix sees the state already; pi0's needs it appended.
     state_in_key = args.variant == "pi05" or not args.no_state_in_key
     prefix = PrefixStage(model, state_in_key=state_in_key and
                          args.variant == "pi0")
     meta = metadata(cfg, args.name, state_in_key, os.path.basename(spm))
-    obs = observations(cfg, sp, CHECKS)
+    obs = {k: v.to(args.device)
+           for k, v in observations(cfg, sp, CHECKS).items()}
     path = os.path.join(args.out_dir, args.name + ".pt")
     module = export.export_policy(prefix, StepStage(model), obs, meta, path)
 
     chunk = cfg.horizon * cfg.max_action_dim
     noise = torch.stack([export.gaussian_noise(c[3], chunk) for c in CHECKS]
-                        ).view(len(CHECKS), cfg.horizon, cfg.max_action_dim)
+                        ).view(len(CHECKS), cfg.horizon, cfg.max_action_dim
+                               ).to(args.device)
 
     def eager(o, z):
         imgs = [o[c] for c in cfg.cameras]
@@ -132,9 +142,14 @@ def main() -> None:
                                     o["instruction_mask"],
                                     o["observation.state"], z)
 
+    cond_names = list(module.encode(obs, "").keys())
+    with open(os.path.join(args.out_dir, args.name + "_package_metadata.tsv"),
+              "w") as f:
+        for k, v in export.package_metadata(meta, cond_names).items():
+            f.write(f"{k}\t{v}\n")
     err = export.max_export_error(eager, module, obs, noise)
     with torch.no_grad():
-        actions = eager(obs, noise)
+        actions = eager(obs, noise).cpu()
     with open(os.path.join(args.out_dir, args.name + "_check.tsv"), "w") as f:
         for c, a in zip(CHECKS, actions):
             f.write("\t".join([c[0], str(c[1]), ",".join(map(str, c[2])),
@@ -149,6 +164,15 @@ def main() -> None:
           f"max |eager - served| = {err:.3g}")
     if err > 1e-4:
         sys.exit(f"export differs from eager PyTorch by {err}")
+    if args.aoti:
+        pt2 = os.path.join(args.out_dir, args.name + ".pt2")
+        export.export_aoti_package(prefix, StepStage(model), obs, meta, pt2)
+        aoti_err = (eager(obs, noise) - export.served_actions_aoti(
+            pt2, obs, noise, meta)).abs().max().item()
+        print(f"{args.name}.pt2: {os.path.getsize(pt2)} bytes, "
+              f"max |eager - served| = {aoti_err:.3g}")
+        if aoti_err > 1e-3:
+            sys.exit(f"the package differs from eager PyTorch by {aoti_err}")
 
 
 if __name__ == "__main__":

@@ -84,7 +84,7 @@ class RMSNorm(nn.Module):
 def rope(x: Tensor, pos: Tensor) -> Tensor:
     """Rotary embedding of x [B, heads, T, dim] at positions pos [B, T]."""
     half = x.shape[-1] // 2
-    freq = torch.exp(torch.arange(half, dtype=torch.float32)
+    freq = torch.exp(torch.arange(half, dtype=torch.float32, device=x.device)
                      * (-math.log(10000.0) / half))
     angle = pos[:, None, :, None].float() * freq
     sin, cos = angle.sin(), angle.cos()
@@ -140,7 +140,7 @@ class Block(nn.Module):
 
 def time_embedding(t: Tensor, dim: int) -> Tensor:
     """pi0's sinusoidal embedding of t in [0, 1] (periods 4e-3 .. 4)."""
-    frac = torch.linspace(0.0, 1.0, dim // 2)
+    frac = torch.linspace(0.0, 1.0, dim // 2, device=t.device)
     period = 4e-3 * (4.0 / 4e-3) ** frac
     angle = t[:, None] * (2 * math.pi / period)[None]
     return torch.cat([angle.sin(), angle.cos()], dim=-1)
@@ -190,8 +190,10 @@ class ReferenceVLA(nn.Module):
             x = x.view(b, hh // p, p, ww // p, p, c).permute(0, 1, 3, 2, 4, 5)
             tokens.append(self.patch_embed(x.reshape(b, -1, p * p * c)))
         x = torch.cat(tokens, dim=1) + self.patch_pos
-        pos = torch.arange(x.shape[1])[None].expand(x.shape[0], -1)
-        full = torch.ones(x.shape[0], x.shape[1], x.shape[1], dtype=torch.bool)
+        pos = torch.arange(x.shape[1], device=x.device)[None].expand(
+            x.shape[0], -1)
+        full = torch.ones(x.shape[0], x.shape[1], x.shape[1], dtype=torch.bool,
+                          device=x.device)
         for block in self.vit:
             q, k, v = block.qkv(x, pos)
             x = block.finish(x, attend(q, k, v, full, block.head_dim))
@@ -209,10 +211,12 @@ class ReferenceVLA(nn.Module):
         img = self.embed_images(images)
         txt = self.token_embed(tokens) * math.sqrt(self.cfg.width)
         parts = [img, txt]
-        masks = [torch.ones(img.shape[:2], dtype=torch.bool), token_mask]
+        masks = [torch.ones(img.shape[:2], dtype=torch.bool, device=img.device),
+                 token_mask]
         if self.cfg.variant == "pi05":
             parts.append(self.state_token_embed(self.state_bins(state)))
-            masks.append(torch.ones(state.shape, dtype=torch.bool))
+            masks.append(torch.ones(state.shape, dtype=torch.bool,
+                                    device=state.device))
         return torch.cat(parts, dim=1), torch.cat(masks, dim=1)
 
     def prefix_forward(self, embs: Tensor, pad_mask: Tensor
@@ -253,10 +257,11 @@ class ReferenceVLA(nn.Module):
         b, s = x.shape[:2]
         h = self.cfg.horizon
         offset = prefix_pad_mask.long().sum(1, keepdim=True)
-        pos = offset + torch.arange(s)[None]
+        steps = torch.arange(s, device=x.device)
+        pos = offset + steps[None]
         # Suffix blocks: [state] then [actions]; a token sees the valid
         # prefix, its own block and the blocks before it.
-        block_id = torch.arange(s) - (s - h)
+        block_id = steps - (s - h)
         block_id = (block_id >= 0).long()
         sees_suffix = block_id[None, :, None] >= block_id[None, None, :]
         allowed = torch.cat(
@@ -281,8 +286,8 @@ class ReferenceVLA(nn.Module):
         _, cache = self.prefix_forward(embs, pad_mask)
         n = cfg.num_steps
         forward = cfg.time_convention == "noise_at_0"
-        dt = torch.tensor((1.0 if forward else -1.0) / n)
-        t = torch.tensor(0.0 if forward else 1.0)
+        dt = torch.tensor((1.0 if forward else -1.0) / n, device=noise.device)
+        t = torch.tensor(0.0 if forward else 1.0, device=noise.device)
         x = noise
         for _ in range(n):
             v = self.denoise_step(state, pad_mask, cache, x,

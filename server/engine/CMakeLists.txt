@@ -6,6 +6,7 @@ add_library(ac_engine
   src/flow_sampler.cc
   src/model.cc
   src/model_checks.cc
+  src/package_contract.cc
   src/cache_binding.cc
   src/episode_calls.cc
   src/policy_engine.cc
@@ -37,10 +38,20 @@ else()
   target_link_libraries(ac_tokenizer PUBLIC ac_engine)
 endif()
 
-# ac_engine_torch: the TorchScript model backend. The only target that
-# compiles against LibTorch headers.
+# ac_engine_torch: the model backends, TorchScript and (LibTorch >= 2.6)
+# AOTInductor, and LoadModelFile. The only target that compiles against
+# LibTorch headers.
 if(ACTIONCACHE_WITH_TORCH)
-  add_library(ac_engine_torch src/torchscript_backend.cc src/torchscript_metadata.cc)
+  add_library(ac_engine_torch src/model_file.cc src/torch_support.cc
+    src/torchscript_backend.cc src/torchscript_metadata.cc)
+  if(Torch_VERSION VERSION_GREATER_EQUAL 2.6)
+    target_sources(ac_engine_torch PRIVATE src/aoti_backend.cc)
+    target_compile_definitions(ac_engine_torch PRIVATE AC_WITH_AOTI)
+    message(STATUS "LibTorch ${Torch_VERSION}: AOTInductor packages served")
+  else()
+    target_sources(ac_engine_torch PRIVATE src/aoti_unavailable.cc)
+    message(STATUS "LibTorch ${Torch_VERSION}: no AOTInductor packages (2.6+)")
+  endif()
   target_link_libraries(ac_engine_torch PUBLIC ac_engine PRIVATE ac_tokenizer
     ${TORCH_LIBRARIES} ${CMAKE_DL_LIBS})
   target_include_directories(ac_engine_torch PRIVATE ${TORCH_INCLUDE_DIRS})

@@ -52,7 +52,8 @@ if(SENTENCEPIECE_FOUND AND AC_SPM_TRAIN)
       set(args --no_state_in_key)
     endif()
     set(files ${AC_TEST_MODELS}/${vla}.pt ${AC_TEST_MODELS}/${vla}.spm.model
-        ${AC_TEST_MODELS}/${vla}_check.tsv)
+        ${AC_TEST_MODELS}/${vla}_check.tsv
+        ${AC_TEST_MODELS}/${vla}_package_metadata.tsv)
     add_custom_command(
       OUTPUT ${files}
       COMMAND ${AC_SYSTEM_PYTHON} ${AC_VLA_DIR}/export_reference_vla.py

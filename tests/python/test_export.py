@@ -132,3 +132,26 @@ def test_the_padded_tail_of_the_prompt_does_not_reach_the_key():
     other = dict(o, instruction_tokens=junk)
     assert torch.allclose(module.encode(o, "")["key_source"],
                           module.encode(other, "")["key_source"], atol=1e-5)
+
+
+def test_package_metadata_states_the_contract():
+    meta = export.ContractMetadata(
+        model_name="m", action_horizon=4, action_dim=32, output_action_dim=6,
+        num_steps=10, time_convention="noise_at_1",
+        observation_spec=[("cam", "uint8", [8, 8, 3]), ("state", "float32", [6])],
+        tokenizer="t.model", prompt_length=12)
+    md = export.package_metadata(meta, ["key_source", "kv.0.k"])
+    assert md["observation_spec"] == "cam:uint8:8x8x3;state:float32:6"
+    assert md["encode_inputs"] == \
+        "cam,state,instruction_tokens,instruction_mask"
+    assert md["encode_outputs"] == "key_source,kv.0.k"
+    assert md["output_action_dim"] == "6" and md["prompt_length"] == "12"
+    assert all(isinstance(v, str) for v in md.values())
+
+
+@pytest.mark.skipif(tuple(int(p) for p in torch.__version__.split(".")[:2])
+                    >= (2, 6), reason="this torch can build packages")
+def test_packages_need_torch_2_6():
+    _, _, obs = _reference("pi0", "noise_at_1")
+    with pytest.raises(RuntimeError, match="2.6"):
+        export.export_aoti_package(None, None, obs(2), None, "/tmp/x.pt2")

@@ -8,7 +8,10 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_split.h"
+#include "actioncache/engine/aoti_backend.h"
 #include "actioncache/engine/flow_sampler.h"
+#include "actioncache/engine/model_file.h"
 #include "actioncache/engine/torchscript_backend.h"
 #include "../support/reference_vla_checks.h"
 
@@ -173,6 +176,76 @@ TEST(ContractCheckTest, AKvCacheNeedsItsPadMask) {
   ASSERT_FALSE(m.ok());
   EXPECT_EQ(m.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_NE(m.status().message().find("prefix_pad_mask"), std::string::npos);
+}
+
+// The metadata export_reference_vla.py writes for a package of the model
+// (export.package_metadata) parses to the contract the TorchScript file
+// states.
+TEST(PackageContractTest, PythonMetadataParsesToTheSameContract) {
+  if (!std::ifstream(ModelPath("reference_vla"))) GTEST_SKIP();
+  std::map<std::string, std::string> metadata;
+  std::ifstream in(absl::StrCat(AC_TEST_MODELS,
+                                "/reference_vla_package_metadata.tsv"));
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> kv = absl::StrSplit(line, absl::MaxSplits('\t', 1));
+    if (kv.size() == 2) metadata[kv[0]] = kv[1];
+  }
+  auto c = ParsePackageContract(metadata);
+  ASSERT_TRUE(c.ok()) << c.status();
+  auto ts = LoadVla("reference_vla");
+  ASSERT_TRUE(ts);
+  const ModelInfo& want = ts->info();
+  EXPECT_EQ(c->info.model_name, want.model_name);
+  EXPECT_EQ(c->info.action_horizon, want.action_horizon);
+  EXPECT_EQ(c->info.action_dim, want.action_dim);
+  EXPECT_EQ(c->info.robot_action_dim(), want.robot_action_dim());
+  EXPECT_EQ(c->info.num_steps, want.num_steps);
+  EXPECT_EQ(c->info.time_convention, want.time_convention);
+  EXPECT_EQ(c->info.prompt_length, want.prompt_length);
+  EXPECT_EQ(c->info.state_in_key, std::optional<bool>(true));
+  ASSERT_EQ(c->info.observation_spec.size(), want.observation_spec.size());
+  for (size_t i = 0; i < want.observation_spec.size(); ++i) {
+    EXPECT_EQ(c->info.observation_spec[i].name, want.observation_spec[i].name);
+    EXPECT_EQ(c->info.observation_spec[i].dtype, want.observation_spec[i].dtype);
+    EXPECT_EQ(c->info.observation_spec[i].shape, want.observation_spec[i].shape);
+  }
+  EXPECT_EQ(c->tokenizer, "reference_vla.spm.model");
+  EXPECT_EQ(c->encode_inputs.back(), "instruction_mask");
+  EXPECT_EQ(c->encode_outputs.size(), 3u + 2 * 4);  // + 4 layers of K, V
+}
+
+TEST(PackageContractTest, BadMetadataIsRefused) {
+  std::map<std::string, std::string> ok = {
+      {"model_name", "m"}, {"action_horizon", "4"}, {"action_dim", "8"},
+      {"output_action_dim", "2"}, {"num_steps", "5"},
+      {"time_convention", "noise_at_0"},
+      {"observation_spec", "state:float32:4;camera:uint8:8x8x3"},
+      {"encode_inputs", "state,camera"}, {"encode_outputs", "key_source,c"}};
+  ASSERT_TRUE(ParsePackageContract(ok).ok());
+  auto with = [&](const std::string& key, const std::string& value) {
+    auto m = ok;
+    if (value.empty()) m.erase(key); else m[key] = value;
+    return ParsePackageContract(m).status().code();
+  };
+  const auto kBad = absl::StatusCode::kInvalidArgument;
+  EXPECT_EQ(with("num_steps", ""), kBad);
+  EXPECT_EQ(with("output_action_dim", "9"), kBad);
+  EXPECT_EQ(with("observation_spec", "state:float99:4"), kBad);
+  EXPECT_EQ(with("observation_spec", "state:float32:0"), kBad);
+  EXPECT_EQ(with("encode_outputs", "c"), kBad);
+  EXPECT_EQ(with("encode_inputs", "state,instruction_tokens"), kBad);
+  EXPECT_EQ(with("encode_inputs", "state,elsewhere"), kBad);
+}
+
+TEST(ModelFileTest, APackageNeedsLibTorch26) {
+  auto m = LoadModelFile({"/nonexistent/policy.pt2", "cpu", 1});
+  ASSERT_FALSE(m.ok());
+  if (!AotiPackagesSupported()) {
+    EXPECT_EQ(m.status().code(), absl::StatusCode::kUnimplemented);
+  }
+  auto ts = LoadModelFile({"/nonexistent/policy.pt", "cpu", 1});
+  EXPECT_FALSE(ts.ok());
+  EXPECT_NE(ts.status().code(), absl::StatusCode::kUnimplemented);
 }
 
 }  // namespace

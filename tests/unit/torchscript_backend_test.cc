@@ -146,7 +146,7 @@ TEST(TorchScriptBackendTest, BlasThreadsReachOpenBlas) {
   auto get = reinterpret_cast<GetThreads>(
       dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
   if (get == nullptr) GTEST_SKIP() << "LibTorch does not run on OpenBLAS here";
-  TorchScriptOptions o{AC_CPP_POLICY, "cpu", 1};
+  ModelFileOptions o{AC_CPP_POLICY, "cpu", 1};
   o.blas_threads = 1;
   ASSERT_TRUE(LoadTorchScriptModel(o).ok());
   EXPECT_EQ(get(), 1);

@@ -174,6 +174,97 @@ def export_policy(prefix: torch.nn.Module, step: torch.nn.Module,
     return module
 
 
+def encode_input_names(meta: ContractMetadata) -> List[str]:
+    """encode()'s inputs in a package: the observations in spec order, then
+    the token inputs of a model with a tokenizer."""
+    names = [spec[0] for spec in meta.observation_spec]
+    if meta.tokenizer:
+        names += ["instruction_tokens", "instruction_mask"]
+    return names
+
+
+def package_metadata(meta: ContractMetadata, encode_outputs: Sequence[str]
+                     ) -> Dict[str, str]:
+    """The contract as AOTInductor package metadata (strings only), as the
+    server's ParsePackageContract reads it (aoti_backend.h)."""
+    spec = ";".join(f"{n}:{d}:{'x'.join(str(x) for x in shape)}"
+                    for n, d, shape in meta.observation_spec)
+    md = {"model_name": meta.model_name,
+          "action_horizon": str(meta.action_horizon),
+          "action_dim": str(meta.action_dim),
+          "output_action_dim": str(meta.output_action_dim or meta.action_dim),
+          "num_steps": str(meta.num_steps),
+          "time_convention": meta.time_convention,
+          "state_in_key": "true" if meta.state_in_key else "false",
+          "observation_spec": spec,
+          "encode_inputs": ",".join(encode_input_names(meta)),
+          "encode_outputs": ",".join(encode_outputs)}
+    if meta.tokenizer:
+        md.update(tokenizer=meta.tokenizer,
+                  prompt_length=str(meta.prompt_length),
+                  pad_token_id=str(meta.pad_token_id),
+                  add_bos="true" if meta.add_bos else "false")
+    return md
+
+
+class _FlatPrefix(torch.nn.Module):
+    def __init__(self, prefix, inputs: List[str], outputs: List[str]):
+        super().__init__()
+        self.prefix, self.inputs, self.outputs = prefix, inputs, outputs
+
+    def forward(self, *tensors):
+        cond = self.prefix(dict(zip(self.inputs, tensors)))
+        return tuple(cond[n] for n in self.outputs)
+
+
+class _FlatStep(torch.nn.Module):
+    def __init__(self, step, names: List[str]):
+        super().__init__()
+        self.step, self.names = step, names
+
+    def forward(self, x, tau, *cond):
+        return self.step(x, tau, dict(zip(self.names, cond)))
+
+
+def export_aoti_package(prefix: torch.nn.Module, step: torch.nn.Module,
+                        example_obs: Dict[str, Tensor], meta: ContractMetadata,
+                        path: str, max_batch: int = 64) -> str:
+    """The same two stages as an AOTInductor package (torch >= 2.6):
+    torch.export with a dynamic batch dimension, then one compiled model
+    each, "encode" and "velocity", in one .pt2 with the contract in its
+    metadata. Compiles for the device the stages' weights are on."""
+    version = tuple(int(p) for p in torch.__version__.split(".")[:2])
+    if version < (2, 6):
+        raise RuntimeError(f"AOTInductor packages need torch >= 2.6, "
+                           f"this is {torch.__version__}")
+    from torch._inductor.package import package_aoti
+    prefix, step = prefix.eval(), step.eval()
+    inputs = encode_input_names(meta)
+    with torch.no_grad():
+        cond = prefix(example_obs)
+    check_condition_names(cond)
+    outputs = list(cond.keys())
+    md = package_metadata(meta, outputs)
+    batch = torch.export.Dim("batch", min=1, max=max_batch)
+    args = tuple(example_obs[n] for n in inputs)
+    b = args[0].shape[0]
+    device = cond["key_source"].device
+    x = torch.randn(b, meta.action_horizon, meta.action_dim, device=device)
+    tau = torch.full((b,), 0.5, device=device)
+    step_args = (x, tau) + tuple(cond[n] for n in outputs)
+    options = {"aot_inductor.package": True, "aot_inductor.metadata": md}
+    files = {}
+    for name, module, example in (
+            ("encode", _FlatPrefix(prefix, inputs, outputs), args),
+            ("velocity", _FlatStep(step, outputs), step_args)):
+        dyn = tuple({0: batch} for _ in example)
+        with torch.no_grad():
+            ep = torch.export.export(module, example, dynamic_shapes=dyn)
+            files[name] = torch._inductor.aot_compile(ep.module(), example,
+                                                      options=options)
+    return package_aoti(path, files)
+
+
 def gaussian_noise(seed: int, n: int) -> Tensor:
     """The server's A^0 for a Predict with noise_seed = seed, float for
     float: SplitMix64(seed) and Box-Muller on pairs of 53-bit uniforms."""
@@ -228,6 +319,22 @@ def served_actions(module, obs: Dict[str, Tensor], noise: Tensor,
         x = euler_sample(lambda x, t: module.velocity(x, t, cond), noise,
                          module.time_convention, steps)
     return x[..., :module.output_action_dim]
+
+
+def served_actions_aoti(path: str, obs: Dict[str, Tensor], noise: Tensor,
+                        meta: ContractMetadata) -> Tensor:
+    """served_actions for an export_aoti_package file (torch >= 2.6)."""
+    from torch._inductor.package import load_package
+    encode = load_package(path, "encode")
+    velocity = load_package(path, "velocity")
+    def head(x: Tensor, t: Tensor) -> Tensor:
+        v = velocity(x, t, *cond)
+        return v[0] if isinstance(v, (list, tuple)) else v
+
+    with torch.no_grad():
+        cond = list(encode(*[obs[n] for n in encode_input_names(meta)]))
+        x = euler_sample(head, noise, meta.time_convention, meta.num_steps)
+    return x[..., :meta.output_action_dim or meta.action_dim]
 
 
 def max_export_error(eager_sample: Callable[[Dict[str, Tensor], Tensor],

@@ -16,35 +16,22 @@
 //
 // Loading runs WarmUpModel (model.h): each method twice on zero inputs,
 // which measures D and checks the output shapes and the KV convention, so
-// a broken model fails at start-up rather than on a robot's first call. LibTorch exceptions never
-// leave the backend: every failure is an absl::Status.
+// a broken model fails at start-up rather than on a robot's first call.
+// LibTorch exceptions never leave the backend: every failure is an
+// absl::Status. Most callers use LoadModelFile (model_file.h).
 #ifndef ACTIONCACHE_ENGINE_TORCHSCRIPT_BACKEND_H_
 #define ACTIONCACHE_ENGINE_TORCHSCRIPT_BACKEND_H_
 
 #include <memory>
-#include <string>
 
 #include "absl/status/statusor.h"
 #include "actioncache/engine/model.h"
+#include "actioncache/engine/model_file.h"
 
 namespace actioncache::engine {
 
-struct TorchScriptOptions {
-  std::string path;
-  // "cpu" or "cuda:N".
-  std::string device = "cpu";
-  // LibTorch intra-op threads (process-wide); 0 leaves LibTorch's setting.
-  int threads = 0;
-  // Threads of the OpenBLAS that LibTorch runs its GEMMs on, where it does
-  // (process-wide; ignored with another BLAS). LibTorch's count does not
-  // reach it, and its workers spin between calls: on cores shared with
-  // other busy processes, 1 keeps them free. 0 leaves OpenBLAS's own (one
-  // per core), the faster choice on cores of its own.
-  int blas_threads = 0;
-};
-
 absl::StatusOr<std::unique_ptr<ModelBackend>> LoadTorchScriptModel(
-    const TorchScriptOptions& options);
+    const ModelFileOptions& options);
 
 }  // namespace actioncache::engine
 
