@@ -29,8 +29,18 @@ find_package(spdlog REQUIRED)
 
 if(ACTIONCACHE_WITH_TORCH)
   # Point CMAKE_PREFIX_PATH (or Torch_DIR) at another LibTorch, e.g. the
-  # CUDA one under a PyTorch install, to build the engine against it.
+  # CUDA one under a PyTorch install, to build against it (README,
+  # "Building against another LibTorch").
   find_package(Torch REQUIRED)
+  if(TORCH_CXX_FLAGS MATCHES "_GLIBCXX_USE_CXX11_ABI=0")
+    message(FATAL_ERROR
+      "LibTorch ${Torch_VERSION} at ${Torch_DIR} uses the pre-C++11 "
+      "std::string ABI (_GLIBCXX_USE_CXX11_ABI=0, as PyTorch's Linux wheels "
+      "before 2.7 and LibTorch's pre-cxx11 archives do). Debian's Abseil, "
+      "spdlog, gRPC and protobuf use the C++11 ABI, so nothing here links "
+      "against it. Use a LibTorch with the C++11 ABI: Debian's, a PyTorch "
+      "2.7 or later wheel, or the cxx11-abi LibTorch archive.")
+  endif()
 endif()
 
 if(ACTIONCACHE_BUILD_SERVICES)

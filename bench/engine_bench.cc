@@ -6,7 +6,8 @@
 //  2. B robots at once (--batches), all misses then all hits: p50 of a
 //     call and Predicts per second.
 // Observations are drawn from the model's spec: random pixels, states
-// uniform in [-0.5, 0.5], one of a few instructions.
+// uniform in [-0.5, 0.5], token inputs of ids in [1, 33) with half the
+// mask set, one of a few instructions.
 //
 //   build/bench/engine_bench --model=build/tests/models/reference_vla.pt
 //       [--device=cuda:0] [--threads=2] [--repeats=30] [--batches=1,8,32]
@@ -32,6 +33,8 @@ ABSL_FLAG(std::string, model, "", "model file (required)");
 ABSL_FLAG(std::string, device, "cpu", "cpu or cuda:N");
 ABSL_FLAG(int32_t, threads, 1, "LibTorch intra-op threads");
 ABSL_FLAG(int32_t, repeats, 30, "Predicts per row");
+ABSL_FLAG(bool, jit_profiling, false,
+          "TorchScript's profiling graph executor instead of the legacy one");
 ABSL_FLAG(std::string, batches, "1,8,32", "robots at once, for part 2");
 ABSL_FLAG(int32_t, key_dim, 500, "d");
 ABSL_FLAG(double, density, 0.01, "p");
@@ -54,6 +57,12 @@ engine::Observation Scene(const engine::ModelInfo& info, uint64_t variant) {
     for (int64_t d : spec.shape) n *= d;
     if (spec.dtype == engine::DType::kUInt8) {
       for (size_t i = 0; i < n; ++i) t.data.push_back(char(rng.Next() >> 56));
+    } else if (spec.dtype == engine::DType::kInt64) {  // token ids in [1, 33)
+      std::vector<int64_t> ids(n);
+      for (int64_t& id : ids) id = 1 + static_cast<int64_t>(rng.Uniform(32));
+      t.data.assign(reinterpret_cast<const char*>(ids.data()), n * 8);
+    } else if (spec.dtype == engine::DType::kBool) {  // the first half set
+      for (size_t i = 0; i < n; ++i) t.data.push_back(i < (n + 1) / 2);
     } else {  // float32 (other dtypes get zeros)
       std::vector<float> v(n);
       for (float& x : v) x = float(rng.Next() >> 40) / (1 << 24) - 0.5f;
@@ -213,6 +222,7 @@ int main(int argc, char** argv) {
   engine::ModelFileOptions to{absl::GetFlag(FLAGS_model),
                                 absl::GetFlag(FLAGS_device),
                                 absl::GetFlag(FLAGS_threads)};
+  to.jit_profiling = absl::GetFlag(FLAGS_jit_profiling);
   const absl::Time t0 = absl::Now();
   auto model = engine::LoadModelFile(to);
   if (!model.ok()) {

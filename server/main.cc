@@ -26,6 +26,10 @@ ABSL_FLAG(std::string, port_file, "", "write the bound port here once listening"
 ABSL_FLAG(std::string, model, "", "TorchScript policy file (required)");
 ABSL_FLAG(std::string, device, "cpu", "cpu or cuda:N");
 ABSL_FLAG(int32_t, threads, 1, "LibTorch intra-op threads");
+ABSL_FLAG(bool, jit_profiling, false,
+          "run TorchScript models with LibTorch's profiling graph executor "
+          "(re-optimises over a method's first calls) instead of the legacy "
+          "one (settles by the third call, same steady speed here)");
 ABSL_FLAG(int32_t, blas_threads, 0,
           "threads of the OpenBLAS LibTorch runs on (0: OpenBLAS's own, one "
           "per core; 1 on cores shared with busy processes)");
@@ -159,6 +163,7 @@ int Serve() {
                                 absl::GetFlag(FLAGS_device),
                                 absl::GetFlag(FLAGS_threads)};
   to.blas_threads = absl::GetFlag(FLAGS_blas_threads);
+  to.jit_profiling = absl::GetFlag(FLAGS_jit_profiling);
   auto model = engine::LoadModelFile(to);
   if (!model.ok()) {
     spdlog::critical("{}", model.status().ToString());

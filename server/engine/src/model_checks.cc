@@ -12,6 +12,10 @@
 namespace actioncache::engine {
 namespace {
 
+// LibTorch 1.13's legacy graph executor ran this project's reference VLA
+// fast from the third call of a method (encode: 195, 42, then 4 ms); the
+// probes of KeyIgnores add calls of encode after these.
+constexpr int kWarmUpRounds = 2;
 constexpr absl::string_view kKvPrefix = "kv.";
 constexpr absl::string_view kPadMask = "prefix_pad_mask";
 
@@ -108,17 +112,25 @@ absl::StatusOr<std::vector<std::string>> KeyIgnores(
 
 }  // namespace
 
-absl::Status WarmUpModel(ModelBackend& model, ModelInfo* info) {
-  const Observation zero = ZeroObservation(*info);
+absl::Status RunWarmUpCalls(ModelBackend& model, const ModelInfo& info,
+                            int rounds) {
+  const Observation zero = ZeroObservation(info);
   const Observation* batch[] = {&zero};
-  std::unique_ptr<EncodedBatch> e;
-  std::vector<float> x(info->chunk_size(), 0.0f), v(x.size());
+  std::vector<float> x(info.chunk_size(), 0.0f), v(x.size());
   const int rows[] = {0};
   const float tau[] = {0.0f};
-  for (int round = 0; round < 2; ++round) {
-    ASSIGN_OR_RETURN(e, model.Encode(batch));
+  for (int round = 0; round < rounds; ++round) {
+    ASSIGN_OR_RETURN(std::unique_ptr<EncodedBatch> e, model.Encode(batch));
     RETURN_IF_ERROR(model.Velocity(*e, rows, x, tau, absl::MakeSpan(v)));
   }
+  return absl::OkStatus();
+}
+
+absl::Status WarmUpModel(ModelBackend& model, ModelInfo* info) {
+  RETURN_IF_ERROR(RunWarmUpCalls(model, *info, kWarmUpRounds));
+  const Observation zero = ZeroObservation(*info);
+  const Observation* batch[] = {&zero};
+  ASSIGN_OR_RETURN(std::unique_ptr<EncodedBatch> e, model.Encode(batch));
   const std::vector<TensorSpec> outputs = e->Describe();
   for (const TensorSpec& o : outputs) {
     if (o.name == "key_source" && o.shape.size() == 2) {

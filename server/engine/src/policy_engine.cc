@@ -78,7 +78,14 @@ class PolicyEngineImpl final : public PolicyEngine {
       if (o.prefetch_head) looker_ = std::make_unique<ThreadPool>(1);
     }
     stager_ = std::make_unique<ThreadPool>(1);
-    worker_ = std::thread([this] { Work(); });
+    absl::Notification warm;
+    worker_ = std::thread([this, &warm] {
+      // A model failing here fails its Predicts too, with their Status.
+      model_.WarmUpThread().IgnoreError();
+      warm.Notify();
+      Work();
+    });
+    warm.WaitForNotification();
   }
 
   ~PolicyEngineImpl() override {

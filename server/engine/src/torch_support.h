@@ -93,6 +93,9 @@ class TorchBackend : public ModelBackend {
 
   const ModelInfo& info() const override { return info_; }
   absl::Status WarmUp() { return WarmUpModel(*this, &info_); }
+  absl::Status WarmUpThread() override {
+    return RunWarmUpCalls(*this, info_, 2);
+  }
 
   absl::StatusOr<std::unique_ptr<EncodedBatch>> Encode(
       absl::Span<const Observation* const> batch) override;

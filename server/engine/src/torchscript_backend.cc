@@ -3,6 +3,7 @@
 #include "actioncache/engine/torchscript_backend.h"
 
 #include <ATen/Parallel.h>
+#include <torch/csrc/jit/runtime/graph_executor.h>
 #include <torch/script.h>
 
 #include <atomic>
@@ -130,6 +131,8 @@ absl::StatusOr<std::unique_ptr<ModelBackend>> LoadTorchScriptModel(
   try {
     if (options.threads > 0) at::set_num_threads(options.threads);
     if (options.blas_threads > 0) SetBlasThreads(options.blas_threads);
+    torch::jit::getProfilingMode() = options.jit_profiling;
+    torch::jit::getExecutorMode() = options.jit_profiling;
     const torch::Device device(options.device);
     torch::jit::Module module = torch::jit::load(options.path, device);
     module.eval();

@@ -139,12 +139,17 @@ class ModelBackend {
   // out of, until `done` is notified. No-op by default (a GPU's weights
   // stay where they are).
   virtual void PrefetchHead(const absl::Notification& done) { (void)done; }
+  // Called on a thread that will call Encode and Velocity, before its
+  // first call (the engine's worker): pays per-thread start-up (an OpenMP
+  // team, BLAS buffers) there rather than in a robot's first Predict.
+  // No-op by default.
+  virtual absl::Status WarmUpThread() { return absl::OkStatus(); }
 };
 
 // What a backend runs once at load, on zero inputs, before serving:
-//  - encode() and velocity() twice each (TorchScript's profiling executor
-//    optimises a method on its second call; a robot's first Predict should
-//    not pay for it);
+//  - encode() and velocity() twice each (TorchScript runs a method slowly
+//    for its first calls; a robot's first Predict should not pay for
+//    them);
 //  - D, from key_source, into info->key_source_dim;
 //  - the KV convention: "kv.<i>.k" / "kv.<i>.v" [B, heads, L, dim] for
 //    i = 0..n-1 come with "prefix_pad_mask" bool [B, L];
@@ -152,6 +157,10 @@ class ModelBackend {
 //    turn): the others go to info->key_ignores. FAILED_PRECONDITION when
 //    the model declares state_in_key and the key ignores one of them.
 absl::Status WarmUpModel(ModelBackend& model, ModelInfo* info);
+
+// `rounds` encode() and velocity() calls on zero inputs of `info`'s spec.
+absl::Status RunWarmUpCalls(ModelBackend& model, const ModelInfo& info,
+                            int rounds);
 
 }  // namespace actioncache::engine
 

@@ -29,6 +29,12 @@ struct ModelFileOptions {
   // other busy processes, 1 keeps them free. 0 leaves OpenBLAS's own (one
   // per core), the faster choice on cores of its own.
   int blas_threads = 0;
+  // TorchScript only, process-wide: LibTorch's profiling graph executor
+  // (its default) re-optimises a method over its first calls and ran this
+  // project's reference VLA slowly for up to 6 encode calls (70 ms against
+  // 4 ms); the legacy executor settled by the third at the same steady
+  // speed. false selects the legacy one.
+  bool jit_profiling = false;
 };
 
 absl::StatusOr<std::unique_ptr<ModelBackend>> LoadModelFile(
