@@ -65,13 +65,15 @@ if(SENTENCEPIECE_FOUND AND AC_SPM_TRAIN)
 endif()
 add_custom_command(
   OUTPUT ${AC_TEST_MODELS}/state_key_liar.pt ${AC_TEST_MODELS}/kv_without_mask.pt
+         ${AC_TEST_MODELS}/scaled_actions.pt ${AC_TEST_MODELS}/bad_action_map.pt
   COMMAND ${AC_SYSTEM_PYTHON}
           ${CMAKE_CURRENT_SOURCE_DIR}/make_contract_check_policies.py
           ${AC_TEST_MODELS}
   DEPENDS make_contract_check_policies.py
-  COMMENT "torch.jit.save state_key_liar.pt kv_without_mask.pt")
+  COMMENT "torch.jit.save the contract-check policies")
 add_custom_target(test_models ALL DEPENDS
   ${AC_TEST_MODELS}/python_policy.pt ${AC_TEST_MODELS}/cpp_policy.pt
   ${AC_TEST_MODELS}/cpp_policy_retrained.pt ${AC_TOKEN_MODEL_FILES}
-  ${AC_TEST_MODELS}/state_key_liar.pt ${AC_TEST_MODELS}/kv_without_mask.pt)
+  ${AC_TEST_MODELS}/state_key_liar.pt ${AC_TEST_MODELS}/kv_without_mask.pt
+  ${AC_TEST_MODELS}/scaled_actions.pt ${AC_TEST_MODELS}/bad_action_map.pt)
 set(AC_TEST_MODELS ${AC_TEST_MODELS} PARENT_SCOPE)

@@ -6,7 +6,13 @@ load-time checks, so tests can see the server refuse them:
   kv_without_mask.pt returns a KV cache ("kv.0.k", "kv.0.v") with no
                      "prefix_pad_mask" beside it
 
-Both read state float32 [4] and camera uint8 [8, 8, 3]; H = 4, A = 3.
+and two whose answers go through an action map:
+
+  scaled_actions.pt  output_action_dim 2 of A = 3, action_scale [2, -1],
+                     action_offset [0.5, 10], velocity 0 (so x_N = noise)
+  bad_action_map.pt  action_scale of 3 values for a robot width of 2
+
+All read state float32 [4] and camera uint8 [8, 8, 3]; H = 4, A = 3.
 
 Usage: python3 make_contract_check_policies.py OUT_DIR
 """
@@ -62,12 +68,34 @@ class CheckPolicy(torch.nn.Module):
         return x
 
 
+class ScaledPolicy(CheckPolicy):
+    output_action_dim: int
+    action_scale: List[float]
+    action_offset: List[float]
+
+    def __init__(self, name: str, scale: List[float]):
+        super().__init__(name, True)
+        self.state_in_key = False
+        self.output_action_dim = 2
+        self.action_scale = scale
+        self.action_offset = [0.5, 10.0]
+
+    @torch.jit.export
+    def velocity(self, x: Tensor, tau: Tensor,
+                 cond: Dict[str, Tensor]) -> Tensor:
+        return 0.0 * x
+
+
 def main(out_dir: str) -> None:
     os.makedirs(out_dir, exist_ok=True)
     torch.jit.save(torch.jit.script(CheckPolicy("state-key-liar", True)),
                    os.path.join(out_dir, "state_key_liar.pt"))
     torch.jit.save(torch.jit.script(CheckPolicy("kv-without-mask", False)),
                    os.path.join(out_dir, "kv_without_mask.pt"))
+    torch.jit.save(torch.jit.script(ScaledPolicy("scaled", [2.0, -1.0])),
+                   os.path.join(out_dir, "scaled_actions.pt"))
+    torch.jit.save(torch.jit.script(ScaledPolicy("bad-map", [1.0, 1.0, 1.0])),
+                   os.path.join(out_dir, "bad_action_map.pt"))
 
 
 if __name__ == "__main__":

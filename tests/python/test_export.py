@@ -155,3 +155,12 @@ def test_packages_need_torch_2_6():
     _, _, obs = _reference("pi0", "noise_at_1")
     with pytest.raises(RuntimeError, match="2.6"):
         export.export_aoti_package(None, None, obs(2), None, "/tmp/x.pt2")
+
+
+def test_robot_actions_cut_the_padding_and_unnormalize():
+    x = torch.arange(2 * 3 * 4, dtype=torch.float32).view(2, 3, 4)
+    out = export.robot_actions(x, 2, [2.0, -1.0], [0.5, 10.0])
+    assert out.shape == (2, 3, 2)
+    assert torch.equal(out[..., 0], 0.5 + 2 * x[..., 0])
+    assert torch.equal(out[..., 1], 10 - x[..., 1])
+    assert torch.equal(export.robot_actions(x, 4, [], []), x)

@@ -12,6 +12,7 @@
 #include "actioncache/engine/aoti_backend.h"
 #include "actioncache/engine/flow_sampler.h"
 #include "actioncache/engine/model_file.h"
+#include "actioncache/engine/policy_engine.h"
 #include "actioncache/engine/torchscript_backend.h"
 #include "../support/reference_vla_checks.h"
 
@@ -176,6 +177,35 @@ TEST(ContractCheckTest, AKvCacheNeedsItsPadMask) {
   ASSERT_FALSE(m.ok());
   EXPECT_EQ(m.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_NE(m.status().message().find("prefix_pad_mask"), std::string::npos);
+}
+
+// Answers go through the action map; the sampler and cache do not.
+TEST(ContractCheckTest, AnswersAreUnnormalizedByTheActionMap) {
+  auto m = LoadTorchScriptModel({ModelPath("scaled_actions"), "cpu", 1});
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_EQ((*m)->info().action_scale, (std::vector<float>{2, -1}));
+  EngineOptions options;
+  options.key_dim = 16;
+  options.density = 0.25;
+  auto engine = PolicyEngine::Create(options, m->get(), nullptr);
+  ASSERT_TRUE(engine.ok()) << engine.status();
+  PredictInput in;
+  in.observation.tensors["state"] =
+      HostTensor{DType::kFloat32, {4}, std::string(16, '\0')};
+  in.observation.tensors["camera"] =
+      HostTensor{DType::kUInt8, {8, 8, 3}, std::string(192, '\3')};
+  in.options.noise_seed = 5;
+  auto out = (*engine)->PredictSync(std::move(in));
+  ASSERT_TRUE(out.ok()) << out.status();
+  const std::vector<float> x = GaussianNoise(5, 4 * 3);  // velocity 0
+  ASSERT_EQ(out->actions.size(), 4u * 2);
+  for (int h = 0; h < 4; ++h) {
+    EXPECT_FLOAT_EQ(out->actions[h * 2], 0.5f + 2 * x[h * 3]);
+    EXPECT_FLOAT_EQ(out->actions[h * 2 + 1], 10.0f - x[h * 3 + 1]);
+  }
+  auto bad = LoadTorchScriptModel({ModelPath("bad_action_map"), "cpu", 1});
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument);
 }
 
 // The metadata export_reference_vla.py writes for a package of the model

@@ -56,6 +56,10 @@ class ContractMetadata:
     pad_token_id: int = 0
     add_bos: bool = True
     state_in_key: bool = False          # the server checks it at load
+    # Answers carry offset + scale * x per robot column (the policy's action
+    # unnormalization); empty: the model's own space.
+    action_scale: List[float] = dataclasses.field(default_factory=list)
+    action_offset: List[float] = dataclasses.field(default_factory=list)
 
 
 def flatten_kv(past_key_values: Sequence[Tuple[Tensor, Tensor]]
@@ -86,6 +90,8 @@ class _Contract(torch.nn.Module):
     time_convention: str
     observation_spec: List[Tuple[str, str, List[int]]]
     state_in_key: bool
+    action_scale: List[float]
+    action_offset: List[float]
 
     def __init__(self, prefix: torch.nn.Module, step: torch.nn.Module,
                  meta: ContractMetadata):
@@ -100,6 +106,8 @@ class _Contract(torch.nn.Module):
         self.time_convention = meta.time_convention
         self.observation_spec = meta.observation_spec
         self.state_in_key = meta.state_in_key
+        self.action_scale = [float(v) for v in meta.action_scale]
+        self.action_offset = [float(v) for v in meta.action_offset]
 
     @torch.jit.export
     def encode(self, obs: Dict[str, Tensor],
@@ -116,6 +124,10 @@ class _Contract(torch.nn.Module):
 
 
 class _TokenContract(_Contract):
+    # TorchScript reads a subclass's own annotations only: empty lists need
+    # theirs repeated.
+    action_scale: List[float]
+    action_offset: List[float]
     tokenizer: str
     prompt_length: int
     pad_token_id: int
@@ -199,6 +211,10 @@ def package_metadata(meta: ContractMetadata, encode_outputs: Sequence[str]
           "observation_spec": spec,
           "encode_inputs": ",".join(encode_input_names(meta)),
           "encode_outputs": ",".join(encode_outputs)}
+    if meta.action_scale:
+        md["action_scale"] = ",".join(repr(float(v)) for v in meta.action_scale)
+        md["action_offset"] = ",".join(repr(float(v))
+                                       for v in meta.action_offset)
     if meta.tokenizer:
         md.update(tokenizer=meta.tokenizer,
                   prompt_length=str(meta.prompt_length),
@@ -309,6 +325,17 @@ def euler_sample(velocity: Callable[[Tensor, Tensor], Tensor], x: Tensor,
     return x
 
 
+def robot_actions(x: Tensor, width: int, scale: Sequence[float],
+                  offset: Sequence[float]) -> Tensor:
+    """The server's answer from a chunk at the padded width: the robot's
+    columns, through the action map where there is one."""
+    x = x[..., :width]
+    if len(scale):
+        x = torch.tensor(offset, device=x.device) + \
+            torch.tensor(scale, device=x.device) * x
+    return x
+
+
 def served_actions(module, obs: Dict[str, Tensor], noise: Tensor,
                    num_steps: int = 0) -> Tensor:
     """What policy_server answers for `obs` with this noise at full NFE:
@@ -318,7 +345,8 @@ def served_actions(module, obs: Dict[str, Tensor], noise: Tensor,
         steps = num_steps or module.num_steps
         x = euler_sample(lambda x, t: module.velocity(x, t, cond), noise,
                          module.time_convention, steps)
-    return x[..., :module.output_action_dim]
+    return robot_actions(x, module.output_action_dim, module.action_scale,
+                         module.action_offset)
 
 
 def served_actions_aoti(path: str, obs: Dict[str, Tensor], noise: Tensor,
@@ -334,7 +362,8 @@ def served_actions_aoti(path: str, obs: Dict[str, Tensor], noise: Tensor,
     with torch.no_grad():
         cond = list(encode(*[obs[n] for n in encode_input_names(meta)]))
         x = euler_sample(head, noise, meta.time_convention, meta.num_steps)
-    return x[..., :meta.output_action_dim or meta.action_dim]
+    return robot_actions(x, meta.output_action_dim or meta.action_dim,
+                         meta.action_scale, meta.action_offset)
 
 
 def max_export_error(eager_sample: Callable[[Dict[str, Tensor], Tensor],

@@ -110,14 +110,39 @@ bool TensorSpec::is_image() const {
 std::vector<float> RobotActions(const ModelInfo& info,
                                 absl::Span<const float> chunk) {
   const int a = info.action_dim, out = info.robot_action_dim();
-  if (out == a) return std::vector<float>(chunk.begin(), chunk.end());
+  const bool mapped = !info.action_scale.empty();
+  if (out == a && !mapped) return std::vector<float>(chunk.begin(), chunk.end());
   std::vector<float> actions;
   actions.reserve(info.robot_chunk_size());
   for (int h = 0; h < info.action_horizon; ++h) {
-    const auto row = chunk.begin() + h * a;
-    actions.insert(actions.end(), row, row + out);
+    for (int j = 0; j < out; ++j) {
+      const float x = chunk[h * a + j];
+      actions.push_back(mapped ? info.action_offset[j] + info.action_scale[j] * x
+                               : x);
+    }
   }
   return actions;
+}
+
+absl::Status ValidateActionMap(const ModelInfo& info) {
+  if (info.action_scale.empty() && info.action_offset.empty()) {
+    return absl::OkStatus();
+  }
+  const size_t n = info.robot_action_dim();
+  if (info.action_scale.size() != n || info.action_offset.size() != n) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "action_scale and action_offset need ", n, " values each (the "
+        "robot's action width), got ", info.action_scale.size(), " and ",
+        info.action_offset.size()));
+  }
+  for (size_t j = 0; j < n; ++j) {
+    if (!std::isfinite(info.action_scale[j]) || info.action_scale[j] == 0 ||
+        !std::isfinite(info.action_offset[j])) {
+      return absl::InvalidArgumentError(
+          "action_scale must be finite and non-zero, action_offset finite");
+    }
+  }
+  return absl::OkStatus();
 }
 
 absl::Status ValidateObservation(const ModelInfo& info,

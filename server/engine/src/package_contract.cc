@@ -90,6 +90,20 @@ absl::StatusOr<PackageContract> ParsePackageContract(const Metadata& m) {
         "action_horizon, action_dim, num_steps >= 1 and output_action_dim in "
         "[1, action_dim] required");
   }
+  for (auto [key, values] : {std::pair{"action_scale", &info.action_scale},
+                             std::pair{"action_offset", &info.action_offset}}) {
+    auto it = m.find(key);
+    if (it == m.end()) continue;
+    for (absl::string_view v : absl::StrSplit(it->second, ',', absl::SkipEmpty())) {
+      float f = 0;
+      if (!absl::SimpleAtof(v, &f)) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("package metadata '", key, "' is not a float list"));
+      }
+      values->push_back(f);
+    }
+  }
+  RETURN_IF_ERROR(ValidateActionMap(info));
   ASSIGN_OR_RETURN(std::string inputs, Get(m, "encode_inputs"));
   ASSIGN_OR_RETURN(std::string outputs, Get(m, "encode_outputs"));
   c.encode_inputs = Names(inputs);

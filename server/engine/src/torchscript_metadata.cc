@@ -48,6 +48,14 @@ absl::StatusOr<ModelInfo> ReadInfo(const torch::jit::Module& m) {
   if (m.hasattr("state_in_key")) {
     info.state_in_key = m.attr("state_in_key").toBool();
   }
+  for (auto [name, values] : {std::pair{"action_scale", &info.action_scale},
+                              std::pair{"action_offset", &info.action_offset}}) {
+    if (!m.hasattr(name)) continue;
+    for (const c10::IValue& v : m.attr(name).toListRef()) {
+      values->push_back(static_cast<float>(v.toDouble()));
+    }
+  }
+  RETURN_IF_ERROR(ValidateActionMap(info));
   for (const char* method : {"encode", "velocity"}) {
     if (!m.find_method(method)) {
       return absl::InvalidArgumentError(

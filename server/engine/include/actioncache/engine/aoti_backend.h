@@ -36,7 +36,8 @@ namespace actioncache::engine {
 //                     (a scalar per row has an empty shape: "name:dtype:"),
 //   encode_inputs     comma-separated input names, in order,
 //   encode_outputs    comma-separated output names, in order,
-//   tokenizer, prompt_length, pad_token_id, add_bos (token models only).
+//   tokenizer, prompt_length, pad_token_id, add_bos (token models only),
+//   action_scale, action_offset (comma-separated floats; optional).
 struct PackageContract {
   ModelInfo info;
   std::vector<std::string> encode_inputs;

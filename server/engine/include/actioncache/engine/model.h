@@ -51,6 +51,12 @@ struct ModelInfo {
   // The robot's width: answers carry the first output_action_dim of the A
   // columns of each step (pi0 on an SO-101: 6 of 32); 0 means A.
   int output_action_dim = 0;
+  // An affine map of the robot's actions, per column: an answer carries
+  // action_offset + action_scale * x (a policy's action unnormalization,
+  // e.g. LeRobot's mean/std or quantile statistics), while the sampler and
+  // the cache work in the model's space. Empty: identity. Otherwise
+  // robot_action_dim() values each.
+  std::vector<float> action_scale, action_offset;
   int num_steps = 0;       // N, the full NFE
   TimeConvention time_convention = TimeConvention::kNoiseAt0;
   std::vector<TensorSpec> observation_spec;
@@ -89,9 +95,14 @@ struct Observation {
 };
 
 // The robot's actions (H x robot_action_dim) of a chunk of H x A: the
-// first robot_action_dim columns of each step.
+// first robot_action_dim columns of each step, through action_scale and
+// action_offset where the model sets them.
 std::vector<float> RobotActions(const ModelInfo& info,
                                 absl::Span<const float> chunk);
+
+// INVALID_ARGUMENT unless action_scale and action_offset are empty or
+// hold robot_action_dim() finite values each (scale non-zero).
+absl::Status ValidateActionMap(const ModelInfo& info);
 
 // INVALID_ARGUMENT unless `obs` has exactly the spec's names, each with
 // its dtype, shape and byte count, floating-point values all finite, and
