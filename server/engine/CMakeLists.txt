@@ -7,6 +7,7 @@ add_library(ac_engine
   src/model.cc
   src/model_checks.cc
   src/package_contract.cc
+  src/prompt_template.cc
   src/cache_binding.cc
   src/episode_calls.cc
   src/policy_engine.cc

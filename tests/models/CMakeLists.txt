@@ -30,7 +30,9 @@ if(SENTENCEPIECE_FOUND AND AC_SPM_TRAIN)
   # that reads token ids (tests of the server's tokenization).
   set(AC_TOKEN_MODEL_FILES ${AC_TEST_MODELS}/token_policy.pt
       ${AC_TEST_MODELS}/token_policy.spm.model
-      ${AC_TEST_MODELS}/token_policy_expected.tsv)
+      ${AC_TEST_MODELS}/token_policy_expected.tsv
+      ${AC_TEST_MODELS}/template_policy.pt
+      ${AC_TEST_MODELS}/template_policy_expected.tsv)
   add_custom_command(
     OUTPUT ${AC_TOKEN_MODEL_FILES}
     COMMAND ${AC_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/make_token_policy.py

@@ -13,6 +13,14 @@ The policy is analytic:
   velocity   = the ids as floats, shaped [B, H = 4, A = 3], whatever x is
 so one velocity call shows the ids the server passed.
 
+And a pi0.5-style policy whose prompt is a template with the state in it:
+  template_policy.pt            prompt_template "Task: {instruction},
+                                State: {state};\nAction: ", the state
+                                (scaled by 0.5) in 256 bins, L = 40,
+                                H = 4, A = 10
+  template_policy_expected.tsv  instruction, state (4, comma-separated),
+                                then the 40 ids, the bins by numpy.digitize
+
 Usage: python3 make_token_policy.py OUT_DIR
 """
 import os
@@ -20,6 +28,7 @@ import subprocess
 import sys
 from typing import Dict, List, Tuple
 
+import numpy as np
 import sentencepiece
 import torch
 
@@ -77,6 +86,49 @@ class TokenPolicy(torch.nn.Module):
         return x
 
 
+TEMPLATE = "Task: {instruction}, State: {state};\nAction: "
+TEMPLATE_SAMPLES = [("press the red button", [0.1, -0.4, 1.9, -3.0]),
+                    ("open the drawer", [0.0, 0.0, 0.0, 0.0])]
+
+
+class TemplatePolicy(TokenPolicy):
+    prompt_template: str
+    prompt_state_input: str
+    prompt_state_bins: int
+    prompt_state_scale: List[float]
+    prompt_state_offset: List[float]
+
+    def __init__(self):
+        super().__init__()
+        self.model_name = "template-test-policy"
+        self.action_dim = 10
+        self.prompt_length = 40
+        self.prompt_template = TEMPLATE
+        self.prompt_state_input = "state"
+        self.prompt_state_bins = 256
+        self.prompt_state_scale = [0.5] * 4
+        self.prompt_state_offset = [0.0] * 4
+
+    @torch.jit.export
+    def velocity(self, x: torch.Tensor, tau: torch.Tensor,
+                 cond: Dict[str, torch.Tensor]) -> torch.Tensor:
+        return cond["ids"].view(-1, 4, 10) + 0.0 * x
+
+
+def expected_template_ids(sp) -> List[str]:
+    lines = []
+    for text, state in TEMPLATE_SAMPLES:
+        normalized = np.clip(0.5 * np.array(state, dtype=np.float32), -1, 1)
+        bins = np.digitize(normalized, np.linspace(-1, 1, 257)[:-1]) - 1
+        prompt = TEMPLATE.replace("{instruction}", text).replace(
+            "{state}", " ".join(str(b) for b in bins))
+        ids = ([sp.bos_id()] + sp.encode(prompt))[:40]
+        ids += [0] * (40 - len(ids))
+        lines.append(text + "\t" + ",".join(map(str, state)) + "\t"
+                     + " ".join(map(str, ids)))
+    return lines
+
+
 def main(out_dir: str) -> None:
     os.makedirs(out_dir, exist_ok=True)
     corpus = os.path.join(out_dir, "token_policy_corpus.txt")
@@ -95,6 +147,10 @@ def main(out_dir: str) -> None:
             f.write(text + "\t" + " ".join(map(str, ids)) + "\n")
     torch.jit.save(torch.jit.script(TokenPolicy()),
                    os.path.join(out_dir, "token_policy.pt"))
+    with open(os.path.join(out_dir, "template_policy_expected.tsv"), "w") as f:
+        f.write("\n".join(expected_template_ids(sp)) + "\n")
+    torch.jit.save(torch.jit.script(TemplatePolicy()),
+                   os.path.join(out_dir, "template_policy.pt"))
 
 
 if __name__ == "__main__":

@@ -164,3 +164,18 @@ def test_robot_actions_cut_the_padding_and_unnormalize():
     assert torch.equal(out[..., 0], 0.5 + 2 * x[..., 0])
     assert torch.equal(out[..., 1], 10 - x[..., 1])
     assert torch.equal(export.robot_actions(x, 4, [], []), x)
+
+
+def test_format_prompt_bins_the_state_as_numpy_digitizes():
+    import numpy as np
+    meta = export.ContractMetadata(
+        model_name="m", action_horizon=1, action_dim=1, num_steps=1,
+        time_convention="noise_at_1", observation_spec=[],
+        prompt_template="Task: {instruction}, State: {state};\nAction: ",
+        prompt_state_input="s")
+    state = [-1.0, -0.5, 0.0, 0.999, 1.0, 0.3, 2.0]
+    want = np.digitize(np.clip(np.array(state, dtype=np.float32), -1, 1),
+                       np.linspace(-1, 1, 257)[:-1]) - 1
+    assert export.format_prompt(meta, "go {state}", state) == (
+        "Task: go {state}, State: " + " ".join(map(str, want))
+        + ";\nAction: ")

@@ -8,6 +8,7 @@ ac_add_test(cache_episodes_test SOURCES cache_episodes_test.cc LIBS ac_cache)
 ac_add_test(cache_provenance_test SOURCES cache_provenance_test.cc LIBS ac_cache)
 ac_add_test(key_projection_test SOURCES key_projection_test.cc LIBS ac_engine)
 ac_add_test(flow_sampler_test SOURCES flow_sampler_test.cc LIBS ac_engine)
+ac_add_test(prompt_template_test SOURCES prompt_template_test.cc LIBS ac_engine)
 if(ACTIONCACHE_WITH_TORCH)
   ac_add_test(torchscript_backend_test SOURCES torchscript_backend_test.cc
     LIBS ac_engine_torch)

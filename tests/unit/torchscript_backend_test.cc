@@ -12,6 +12,8 @@
 #include <sstream>
 #include <thread>
 
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_split.h"
 #include "actioncache/engine/flow_sampler.h"
 #include "actioncache/engine/policy_engine.h"
 
@@ -234,6 +236,41 @@ TEST(TorchScriptBackendTest, TheServerTokenizesAsSentencePieceDoes) {
               want[i])
         << "instruction '" << obs[i].instruction << "'";
   }
+}
+
+// template_policy.pt's prompt is pi0.5's, the state binned into it: the
+// ids match Python's sentencepiece on the prompt numpy's bins make.
+TEST(TorchScriptBackendTest, APromptTemplateWritesTheStateIntoThePrompt) {
+  const std::string dir = AC_TEST_MODELS;
+  std::ifstream expected(dir + "/template_policy_expected.tsv");
+  if (!expected) GTEST_SKIP() << "built without SentencePiece";
+  auto m = Load(dir + "/template_policy.pt");
+  ASSERT_TRUE(m);
+  int rows_seen = 0;
+  for (std::string line; std::getline(expected, line); ++rows_seen) {
+    const std::vector<std::string> f = absl::StrSplit(line, '\t');
+    ASSERT_EQ(f.size(), 3u);
+    std::vector<float> state;
+    for (absl::string_view v : absl::StrSplit(f[1], ',')) {
+      float x = 0;
+      ASSERT_TRUE(absl::SimpleAtof(v, &x));
+      state.push_back(x);
+    }
+    Observation o;
+    o.tensors["state"] = Floats(state, {4});
+    o.instruction = f[0];
+    std::istringstream ids(f[2]);
+    const std::vector<float> want{std::istream_iterator<float>(ids),
+                                  std::istream_iterator<float>()};
+    const Observation* batch[] = {&o};
+    auto encoded = m->Encode(batch);
+    ASSERT_TRUE(encoded.ok()) << encoded.status();
+    const int rows[] = {0};
+    std::vector<float> x(40, 0.0f), tau(1, 0.0f), v(40);
+    ASSERT_TRUE(m->Velocity(**encoded, rows, x, tau, absl::MakeSpan(v)).ok());
+    EXPECT_EQ(v, want) << f[0];
+  }
+  EXPECT_EQ(rows_seen, 2);
 }
 
 TEST(TorchScriptBackendTest, BadFilesAreErrorsNotCrashes) {

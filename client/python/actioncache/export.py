@@ -60,6 +60,14 @@ class ContractMetadata:
     # unnormalization); empty: the model's own space.
     action_scale: List[float] = dataclasses.field(default_factory=list)
     action_offset: List[float] = dataclasses.field(default_factory=list)
+    # Token models: the text the server tokenizes (prompt_template.h), e.g.
+    # pi0.5's "Task: {instruction}, State: {state};\nAction: " with the
+    # state input normalized (offset + scale * x), clipped and binned.
+    prompt_template: str = "{instruction}"
+    prompt_state_input: str = ""
+    prompt_state_bins: int = 256
+    prompt_state_scale: List[float] = dataclasses.field(default_factory=list)
+    prompt_state_offset: List[float] = dataclasses.field(default_factory=list)
 
 
 def flatten_kv(past_key_values: Sequence[Tuple[Tensor, Tensor]]
@@ -132,6 +140,11 @@ class _TokenContract(_Contract):
     prompt_length: int
     pad_token_id: int
     add_bos: bool
+    prompt_template: str
+    prompt_state_input: str
+    prompt_state_bins: int
+    prompt_state_scale: List[float]
+    prompt_state_offset: List[float]
 
     def __init__(self, prefix, step, meta: ContractMetadata):
         super().__init__(prefix, step, meta)
@@ -139,6 +152,11 @@ class _TokenContract(_Contract):
         self.prompt_length = meta.prompt_length
         self.pad_token_id = meta.pad_token_id
         self.add_bos = meta.add_bos
+        self.prompt_template = meta.prompt_template
+        self.prompt_state_input = meta.prompt_state_input
+        self.prompt_state_bins = meta.prompt_state_bins
+        self.prompt_state_scale = [float(v) for v in meta.prompt_state_scale]
+        self.prompt_state_offset = [float(v) for v in meta.prompt_state_offset]
 
 
 def check_condition_names(cond: Dict[str, Tensor]) -> None:
@@ -186,6 +204,22 @@ def export_policy(prefix: torch.nn.Module, step: torch.nn.Module,
     return module
 
 
+def format_prompt(meta: ContractMetadata, instruction: str,
+                  state: Sequence[float] = ()) -> str:
+    """The text the server tokenizes for this instruction and state."""
+    bins = []
+    for i, x in enumerate(state):
+        if meta.prompt_state_scale:
+            x = meta.prompt_state_offset[i] + meta.prompt_state_scale[i] * x
+        x = min(1.0, max(-1.0, float(x)))
+        b = math.floor((x + 1.0) / 2.0 * meta.prompt_state_bins)
+        bins.append(min(meta.prompt_state_bins - 1, max(0, b)))
+    head, tail = meta.prompt_template.split("{instruction}", 1)
+    text = " ".join(map(str, bins))
+    return (head.replace("{state}", text, 1) + instruction
+            + tail.replace("{state}", text, 1))
+
+
 def encode_input_names(meta: ContractMetadata) -> List[str]:
     """encode()'s inputs in a package: the observations in spec order, then
     the token inputs of a model with a tokenizer."""
@@ -219,7 +253,14 @@ def package_metadata(meta: ContractMetadata, encode_outputs: Sequence[str]
         md.update(tokenizer=meta.tokenizer,
                   prompt_length=str(meta.prompt_length),
                   pad_token_id=str(meta.pad_token_id),
-                  add_bos="true" if meta.add_bos else "false")
+                  add_bos="true" if meta.add_bos else "false",
+                  prompt_template=meta.prompt_template,
+                  prompt_state_input=meta.prompt_state_input,
+                  prompt_state_bins=str(meta.prompt_state_bins),
+                  prompt_state_scale=",".join(
+                      repr(float(v)) for v in meta.prompt_state_scale),
+                  prompt_state_offset=",".join(
+                      repr(float(v)) for v in meta.prompt_state_offset))
     return md
 
 

@@ -25,7 +25,8 @@ class AotiBackend final : public TorchBackend {
   AotiBackend(std::unique_ptr<Loader> encode, std::unique_ptr<Loader> velocity,
               PackageContract contract, torch::Device device,
               std::unique_ptr<Tokenizer> tokenizer)
-      : TorchBackend(contract.info, device, std::move(tokenizer)),
+      : TorchBackend(contract.info, device, std::move(tokenizer),
+                     contract.prompt),
         encode_(std::move(encode)),
         velocity_(std::move(velocity)),
         contract_(std::move(contract)) {}
@@ -65,7 +66,7 @@ absl::StatusOr<std::unique_ptr<EncodedBatch>> AotiBackend::EncodeTensors(
     named.insert(spec.name, StackRows(batch, rows, spec, device_));
   }
   if (tokenizer_) {
-    RETURN_IF_ERROR(AddTokens(*tokenizer_, batch, rows, device_, named));
+    RETURN_IF_ERROR(AddTokens(*tokenizer_, prompt_, batch, rows, device_, named));
   }
   std::vector<at::Tensor> inputs;
   for (const std::string& name : contract_.encode_inputs) {

@@ -64,6 +64,36 @@ absl::StatusOr<std::vector<TensorSpec>> ParseSpec(absl::string_view text) {
   return specs;
 }
 
+// Comma-separated floats at `key`, if present.
+absl::Status GetFloats(const Metadata& m, const std::string& key,
+                       std::vector<float>* values) {
+  auto it = m.find(key);
+  if (it == m.end()) return absl::OkStatus();
+  for (absl::string_view v : absl::StrSplit(it->second, ',', absl::SkipEmpty())) {
+    float f = 0;
+    if (!absl::SimpleAtof(v, &f)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("package metadata '", key, "' is not a float list"));
+    }
+    values->push_back(f);
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<PromptTemplate> GetPrompt(const Metadata& m,
+                                         const ModelInfo& info) {
+  PromptTemplate t;
+  if (auto it = m.find("prompt_template"); it != m.end()) t.text = it->second;
+  if (auto it = m.find("prompt_state_input"); it != m.end()) {
+    t.state_input = it->second;
+  }
+  ASSIGN_OR_RETURN(t.state_bins, GetInt(m, "prompt_state_bins", 256));
+  RETURN_IF_ERROR(GetFloats(m, "prompt_state_scale", &t.state_scale));
+  RETURN_IF_ERROR(GetFloats(m, "prompt_state_offset", &t.state_offset));
+  RETURN_IF_ERROR(ValidatePromptTemplate(t, info));
+  return t;
+}
+
 std::vector<std::string> Names(absl::string_view text) {
   return absl::StrSplit(text, ',', absl::SkipEmpty());
 }
@@ -90,19 +120,8 @@ absl::StatusOr<PackageContract> ParsePackageContract(const Metadata& m) {
         "action_horizon, action_dim, num_steps >= 1 and output_action_dim in "
         "[1, action_dim] required");
   }
-  for (auto [key, values] : {std::pair{"action_scale", &info.action_scale},
-                             std::pair{"action_offset", &info.action_offset}}) {
-    auto it = m.find(key);
-    if (it == m.end()) continue;
-    for (absl::string_view v : absl::StrSplit(it->second, ',', absl::SkipEmpty())) {
-      float f = 0;
-      if (!absl::SimpleAtof(v, &f)) {
-        return absl::InvalidArgumentError(
-            absl::StrCat("package metadata '", key, "' is not a float list"));
-      }
-      values->push_back(f);
-    }
-  }
+  RETURN_IF_ERROR(GetFloats(m, "action_scale", &info.action_scale));
+  RETURN_IF_ERROR(GetFloats(m, "action_offset", &info.action_offset));
   RETURN_IF_ERROR(ValidateActionMap(info));
   ASSIGN_OR_RETURN(std::string inputs, Get(m, "encode_inputs"));
   ASSIGN_OR_RETURN(std::string outputs, Get(m, "encode_outputs"));
@@ -119,6 +138,7 @@ absl::StatusOr<PackageContract> ParsePackageContract(const Metadata& m) {
     ASSIGN_OR_RETURN(c.tokenizer_options.pad_id, GetInt(m, "pad_token_id", 0));
     c.tokenizer_options.add_bos = GetBool(m, "add_bos", true);
     info.prompt_length = c.tokenizer_options.prompt_length;
+    ASSIGN_OR_RETURN(c.prompt, GetPrompt(m, info));
   }
   for (const std::string& name : c.encode_inputs) {
     const bool token = name == "instruction_tokens" || name == "instruction_mask";

@@ -58,7 +58,7 @@ at::Tensor StackRows(absl::Span<const Observation* const> batch,
   return out.to(device);
 }
 
-absl::Status AddTokens(const Tokenizer& tokenizer,
+absl::Status AddTokens(const Tokenizer& tokenizer, const PromptTemplate& prompt,
                        absl::Span<const Observation* const> batch,
                        const std::vector<int>& rows,
                        const torch::Device& device, TensorDict& obs) {
@@ -67,7 +67,8 @@ absl::Status AddTokens(const Tokenizer& tokenizer,
   at::Tensor ids = torch::empty({n, length}, torch::kLong);
   at::Tensor mask = torch::empty({n, length}, torch::kBool);
   for (int64_t i = 0; i < n; ++i) {
-    ASSIGN_OR_RETURN(Prompt p, tokenizer.Tokenize(batch[rows[i]]->instruction));
+    ASSIGN_OR_RETURN(Prompt p,
+                     tokenizer.Tokenize(FormatPrompt(prompt, *batch[rows[i]])));
     std::memcpy(ids[i].data_ptr(), p.ids.data(), length * sizeof(int64_t));
     std::memcpy(mask[i].data_ptr(), p.mask.data(), length);  // bool is 1 byte
   }

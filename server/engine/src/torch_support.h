@@ -13,6 +13,7 @@
 #include "absl/status/statusor.h"
 #include "absl/synchronization/mutex.h"
 #include "actioncache/engine/model.h"
+#include "actioncache/engine/prompt_template.h"
 #include "actioncache/engine/tokenizer.h"
 
 namespace actioncache::engine {
@@ -30,8 +31,8 @@ at::Tensor StackRows(absl::Span<const Observation* const> batch,
                      const torch::Device& device);
 
 // "instruction_tokens" int64 [rows, L] and "instruction_mask" bool
-// [rows, L] of batch[rows[i]]'s instructions, into `obs`.
-absl::Status AddTokens(const Tokenizer& tokenizer,
+// [rows, L] of batch[rows[i]]'s prompts (`prompt` filled in), into `obs`.
+absl::Status AddTokens(const Tokenizer& tokenizer, const PromptTemplate& prompt,
                        absl::Span<const Observation* const> batch,
                        const std::vector<int>& rows,
                        const torch::Device& device, TensorDict& obs);
@@ -85,10 +86,11 @@ class DeviceProjector {
 class TorchBackend : public ModelBackend {
  public:
   TorchBackend(ModelInfo info, torch::Device device,
-               std::unique_ptr<Tokenizer> tokenizer)
+               std::unique_ptr<Tokenizer> tokenizer, PromptTemplate prompt)
       : info_(std::move(info)),
         device_(device),
         tokenizer_(std::move(tokenizer)),
+        prompt_(std::move(prompt)),
         projector_(device) {}
 
   const ModelInfo& info() const override { return info_; }
@@ -117,6 +119,7 @@ class TorchBackend : public ModelBackend {
   ModelInfo info_;
   const torch::Device device_;
   const std::unique_ptr<Tokenizer> tokenizer_;  // null: instruction strings
+  const PromptTemplate prompt_;                  // what tokenizer_ reads
 
  private:
   DeviceProjector projector_;

@@ -23,8 +23,10 @@ namespace {
 class TorchScriptBackend final : public TorchBackend {
  public:
   TorchScriptBackend(torch::jit::Module module, ModelInfo info,
-                     torch::Device device, std::unique_ptr<Tokenizer> tokenizer)
-      : TorchBackend(std::move(info), device, std::move(tokenizer)),
+                     torch::Device device, std::unique_ptr<Tokenizer> tokenizer,
+                     PromptTemplate prompt)
+      : TorchBackend(std::move(info), device, std::move(tokenizer),
+                     std::move(prompt)),
         module_(std::move(module)) {
     for (const at::Tensor& p : module_.parameters()) {
       if (!p.is_cpu() || !p.is_contiguous()) continue;
@@ -78,7 +80,7 @@ absl::StatusOr<TensorDict> TorchScriptBackend::EncodeGroup(
     obs.insert(spec.name, StackRows(batch, rows, spec, device_));
   }
   if (tokenizer_) {
-    RETURN_IF_ERROR(AddTokens(*tokenizer_, batch, rows, device_, obs));
+    RETURN_IF_ERROR(AddTokens(*tokenizer_, prompt_, batch, rows, device_, obs));
   }
   // A token model reads the ids; its rows may have different instructions.
   c10::IValue out = module_.get_method("encode")(
@@ -142,8 +144,10 @@ absl::StatusOr<std::unique_ptr<ModelBackend>> LoadTorchScriptModel(
     ASSIGN_OR_RETURN(std::unique_ptr<Tokenizer> tokenizer,
                      LoadModelTokenizer(module, options.path));
     if (tokenizer) info.prompt_length = tokenizer->options().prompt_length;
+    ASSIGN_OR_RETURN(PromptTemplate prompt, ReadPromptTemplate(module, info));
     backend = std::make_unique<TorchScriptBackend>(
-        std::move(module), std::move(info), device, std::move(tokenizer));
+        std::move(module), std::move(info), device, std::move(tokenizer),
+        std::move(prompt));
   } catch (const std::exception& e) {
     return TorchError(absl::StrCat("cannot load '", options.path, "'"), e);
   }

@@ -81,6 +81,30 @@ std::string DigestWeights(const torch::jit::Module& m) {
   return d.Finish();
 }
 
+absl::StatusOr<PromptTemplate> ReadPromptTemplate(const torch::jit::Module& m,
+                                                  const ModelInfo& info) {
+  PromptTemplate t;
+  if (m.hasattr("prompt_template")) {
+    t.text = m.attr("prompt_template").toStringRef();
+  }
+  if (m.hasattr("prompt_state_input")) {
+    t.state_input = m.attr("prompt_state_input").toStringRef();
+  }
+  if (m.hasattr("prompt_state_bins")) {
+    t.state_bins = static_cast<int>(m.attr("prompt_state_bins").toInt());
+  }
+  for (auto [name, values] :
+       {std::pair{"prompt_state_scale", &t.state_scale},
+        std::pair{"prompt_state_offset", &t.state_offset}}) {
+    if (!m.hasattr(name)) continue;
+    for (const c10::IValue& v : m.attr(name).toListRef()) {
+      values->push_back(static_cast<float>(v.toDouble()));
+    }
+  }
+  RETURN_IF_ERROR(ValidatePromptTemplate(t, info));
+  return t;
+}
+
 absl::StatusOr<std::unique_ptr<Tokenizer>> LoadModelTokenizer(
     const torch::jit::Module& m, const std::string& model_path) {
   if (!m.hasattr("tokenizer")) return std::unique_ptr<Tokenizer>();

@@ -9,6 +9,7 @@
 
 #include "absl/status/statusor.h"
 #include "actioncache/engine/model.h"
+#include "actioncache/engine/prompt_template.h"
 #include "actioncache/engine/tokenizer.h"
 
 namespace torch::jit {
@@ -25,6 +26,12 @@ std::string DigestWeights(const torch::jit::Module& m);
 // The tokenizer named by the optional `tokenizer`, `prompt_length`,
 // `pad_token_id` and `add_bos` attributes (tokenizer.h), its file beside
 // `model_path`; null for a model without a `tokenizer` attribute.
+// The attributes prompt_template, prompt_state_input, prompt_state_bins,
+// prompt_state_scale and prompt_state_offset (prompt_template.h),
+// validated against `info`; the default template where there are none.
+absl::StatusOr<PromptTemplate> ReadPromptTemplate(const torch::jit::Module& m,
+                                                  const ModelInfo& info);
+
 absl::StatusOr<std::unique_ptr<Tokenizer>> LoadModelTokenizer(
     const torch::jit::Module& m, const std::string& model_path);
 

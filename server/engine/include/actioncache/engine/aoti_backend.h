@@ -25,6 +25,7 @@
 #include "absl/status/statusor.h"
 #include "actioncache/engine/model.h"
 #include "actioncache/engine/model_file.h"
+#include "actioncache/engine/prompt_template.h"
 #include "actioncache/engine/tokenizer.h"
 
 namespace actioncache::engine {
@@ -37,13 +38,16 @@ namespace actioncache::engine {
 //   encode_inputs     comma-separated input names, in order,
 //   encode_outputs    comma-separated output names, in order,
 //   tokenizer, prompt_length, pad_token_id, add_bos (token models only),
-//   action_scale, action_offset (comma-separated floats; optional).
+//   action_scale, action_offset (comma-separated floats; optional),
+//   prompt_template, prompt_state_input, prompt_state_bins,
+//   prompt_state_scale, prompt_state_offset (prompt_template.h; optional).
 struct PackageContract {
   ModelInfo info;
   std::vector<std::string> encode_inputs;
   std::vector<std::string> encode_outputs;
   std::string tokenizer;  // file beside the package; empty: none
   TokenizerOptions tokenizer_options;
+  PromptTemplate prompt;
 };
 
 absl::StatusOr<PackageContract> ParsePackageContract(
