@@ -46,6 +46,7 @@ endif()
 if(ACTIONCACHE_BUILD_SERVICES)
   find_package(Protobuf REQUIRED)
   find_package(gRPC CONFIG REQUIRED)
+  find_package(prometheus-cpp CONFIG REQUIRED)  # prometheus-cpp-dev
 endif()
 
 if(ACTIONCACHE_BUILD_TESTS)

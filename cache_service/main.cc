@@ -1,5 +1,6 @@
 // cache_service: the fleet-shared ActionCache store as a gRPC server.
 // Flags are read here only; everything else is in the libraries.
+#include <prometheus/registry.h>
 #include <spdlog/spdlog.h>
 
 #include <thread>
@@ -9,7 +10,9 @@
 #include "absl/synchronization/notification.h"
 #include "actioncache/cache/cache.h"
 #include "actioncache/cache/trace.h"
+#include "actioncache/cache_grpc/cache_metrics.h"
 #include "actioncache/cache_grpc/cache_service_impl.h"
+#include "actioncache/metrics/metrics_server.h"
 #include "actioncache/rpc/auth_flags.h"
 #include "actioncache/rpc/server_runner.h"
 
@@ -51,6 +54,9 @@ ABSL_FLAG(int64_t, drain_grace_ms, 5000,
 ABSL_FLAG(std::string, trace_out, "",
           "if set, record every lookup, commit and abort to this trace file "
           "(replaced at start-up) for offline replay with trace_replay");
+ABSL_FLAG(std::string, metrics_listen, "",
+          "host:port of the Prometheus /metrics endpoint (e.g. "
+          "127.0.0.1:9462); empty: no metrics");
 ABSL_FLAG(std::string, log_level, "info",
           "trace, debug, info, warn, error or off");
 
@@ -133,6 +139,9 @@ int Serve() {
   service_options.admin_creates_namespaces =
       absl::GetFlag(FLAGS_admin_creates_namespaces);
   actioncache::cache_grpc::CacheServiceImpl service(service_options);
+  const std::string metrics_listen = absl::GetFlag(FLAGS_metrics_listen);
+  auto registry = std::make_shared<prometheus::Registry>();
+  if (!metrics_listen.empty()) server_options.metrics = registry.get();
   auto runner = actioncache::rpc::ServerRunner::Start(server_options, {&service});
   if (!runner.ok()) {
     spdlog::critical("{}", runner.status().ToString());
@@ -148,6 +157,18 @@ int Serve() {
     return 1;
   }
   service.SetCache(cache->get());
+  std::unique_ptr<actioncache::metrics::MetricsServer> metrics;
+  if (!metrics_listen.empty()) {
+    auto started = actioncache::metrics::MetricsServer::Start(
+        metrics_listen,
+        {registry, actioncache::cache_grpc::NewCacheCollector(cache->get())});
+    if (!started.ok()) {
+      spdlog::critical("{}", started.status().ToString());
+      return 1;
+    }
+    metrics = std::move(*started);
+    spdlog::info("metrics on http://{}/metrics", metrics_listen);
+  }
   (*runner)->SetServing(true);
   spdlog::info("recovered in {}; serving",
                absl::FormatDuration(absl::Now() - start));

@@ -7,5 +7,6 @@ target_link_libraries(ac_common PUBLIC
   absl::status absl::statusor absl::strings absl::synchronization absl::time Threads::Threads)
 
 if(ACTIONCACHE_BUILD_SERVICES)
+  add_subdirectory(metrics)
   add_subdirectory(rpc)
 endif()

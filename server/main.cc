@@ -1,6 +1,7 @@
 // policy_server: serves actioncache.v1.PolicyService for one TorchScript
 // policy, with the ActionCache in a cache_service (default), embedded, or
 // off. Flags are read here only.
+#include <prometheus/registry.h>
 #include <spdlog/spdlog.h>
 
 #include <thread>
@@ -15,6 +16,7 @@
 #include "actioncache/client/remote_cache.h"
 #include "actioncache/engine/policy_engine.h"
 #include "actioncache/engine/model_file.h"
+#include "actioncache/metrics/metrics_server.h"
 #include "actioncache/policy_grpc/policy_service_impl.h"
 #include "actioncache/common/status_macros.h"
 #include "actioncache/rpc/auth_flags.h"
@@ -78,6 +80,9 @@ ABSL_FLAG(int64_t, stage_wait_ms, 2000,
 ABSL_FLAG(int32_t, max_message_bytes, 16 << 20, "largest request or response");
 ABSL_FLAG(int64_t, drain_grace_ms, 5000,
           "on SIGTERM, how long in-flight calls may take before cancellation");
+ABSL_FLAG(std::string, metrics_listen, "",
+          "host:port of the Prometheus /metrics endpoint (e.g. "
+          "127.0.0.1:9461); empty: no metrics");
 ABSL_FLAG(std::string, log_level, "info", "trace, debug, info, warn, error, off");
 
 namespace {
@@ -205,6 +210,23 @@ int Serve() {
   }
   actioncache::policy_grpc::PolicyServiceOptions service_options;
   service_options.auth = auth->get();
+  const std::string metrics_listen = absl::GetFlag(FLAGS_metrics_listen);
+  auto registry = std::make_shared<prometheus::Registry>();
+  actioncache::policy_grpc::PredictMetrics predict_metrics(*registry,
+                                                           (*eng)->num_steps());
+  std::unique_ptr<actioncache::metrics::MetricsServer> metrics;
+  if (!metrics_listen.empty()) {
+    server_options.metrics = registry.get();
+    service_options.metrics = &predict_metrics;
+    auto started =
+        actioncache::metrics::MetricsServer::Start(metrics_listen, {registry});
+    if (!started.ok()) {
+      spdlog::critical("{}", started.status().ToString());
+      return 1;
+    }
+    metrics = std::move(*started);
+    spdlog::info("metrics on http://{}/metrics", metrics_listen);
+  }
   actioncache::policy_grpc::PolicyServiceImpl service(
       service_options, eng->get(), cache->get() != nullptr, info);
   auto runner = actioncache::rpc::ServerRunner::Start(server_options, {&service});

@@ -61,6 +61,9 @@ if(ACTIONCACHE_WITH_TORCH)
   ac_add_policy_server_test(replica_crash_test)
   ac_add_policy_server_test(auth_integration_test ac_rpc)
   ac_add_policy_server_test(reference_vla_integration_test)
+  ac_add_policy_server_test(metrics_integration_test)
+  # cpp-httplib (libcpp-httplib-dev) as the scraper.
+  target_link_libraries(metrics_integration_test PRIVATE PkgConfig::HTTPLIB)
 endif()
 
 if(ACTIONCACHE_WITH_TORCH)

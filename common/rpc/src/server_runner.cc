@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "absl/strings/str_cat.h"
+#include "actioncache/rpc/rpc_metrics.h"
 
 namespace actioncache::rpc {
 namespace {
@@ -65,6 +66,13 @@ absl::StatusOr<std::unique_ptr<ServerRunner>> ServerRunner::Start(
                                : grpc::InsecureServerCredentials(),
                            &port);
   Configure(options, builder);
+  if (options.metrics) {
+    std::vector<
+        std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>>
+        creators;
+    creators.push_back(NewRpcMetricsFactory(*options.metrics));
+    builder.experimental().SetInterceptorCreators(std::move(creators));
+  }
   for (grpc::Service* s : services) builder.RegisterService(s);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (!server || port == 0) {

@@ -49,6 +49,7 @@ PolicyServiceImpl::PolicyServiceImpl(const PolicyServiceOptions& options,
                                      bool has_cache,
                                      const engine::ModelInfo& model)
     : auth_(options.auth),
+      metrics_(options.metrics),
       engine_(engine),
       has_cache_(has_cache),
       model_(model),
@@ -128,9 +129,11 @@ grpc::ServerUnaryReactor* PolicyServiceImpl::Predict(
   in.observation = std::move(*obs);
   in.options = FromProto(req->options());
   in.deadline = absl::FromChrono(ctx->deadline());
-  engine_->Predict(std::move(in), [this, reactor, resp](
+  const bool looked_up = has_cache_ && !in.options.bypass_cache;
+  engine_->Predict(std::move(in), [this, reactor, resp, looked_up](
                                       absl::StatusOr<engine::PredictOutput> r) {
     if (r.ok()) ToProto(*r, model_, resp);
+    if (r.ok() && metrics_) metrics_->Record(*r, looked_up);
     reactor->Finish(rpc::ToGrpcStatus(r.status()));
   });
   return reactor;

@@ -22,6 +22,10 @@
 #include "absl/status/statusor.h"
 #include "absl/time/time.h"
 
+namespace prometheus {
+class Registry;
+}
+
 namespace actioncache::rpc {
 
 struct ServerOptions {
@@ -40,6 +44,9 @@ struct ServerOptions {
   std::string health_service;
   // TLS (Authenticator::ServerCredentials); null: plaintext.
   std::shared_ptr<grpc::ServerCredentials> credentials;
+  // Per-RPC metrics into this registry (rpc_metrics.h); null: none. Not
+  // owned; must outlive the server.
+  prometheus::Registry* metrics = nullptr;
 };
 
 class ServerRunner {

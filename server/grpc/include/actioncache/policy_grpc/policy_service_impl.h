@@ -14,6 +14,7 @@
 
 #include "actioncache/common/thread_pool.h"
 #include "actioncache/engine/policy_engine.h"
+#include "actioncache/policy_grpc/predict_metrics.h"
 #include "actioncache/rpc/auth.h"
 #include "actioncache/v1/policy_service.grpc.pb.h"
 
@@ -27,6 +28,8 @@ struct PolicyServiceOptions {
   // its robot id: a request naming another robot is PERMISSION_DENIED,
   // one naming none acts for the caller. Not owned; null: auth off.
   const rpc::Authenticator* auth = nullptr;
+  // Predict metrics (predict_metrics.h); not owned, null: none.
+  PredictMetrics* metrics = nullptr;
 };
 
 // Most staged_steps one EndEpisode may name.
@@ -69,6 +72,7 @@ class PolicyServiceImpl final : public v1::PolicyService::CallbackService {
                    v1::EndEpisodeResponse* resp);
 
   const rpc::Authenticator* const auth_;
+  PredictMetrics* const metrics_;
   engine::PolicyEngine* const engine_;
   const bool has_cache_;
   const engine::ModelInfo model_;
