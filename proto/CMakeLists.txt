@@ -34,3 +34,28 @@ target_include_directories(ac_proto PUBLIC ${AC_PROTO_OUT})
 target_link_libraries(ac_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 # Generated code is not ours to warning-clean.
 target_compile_options(ac_proto PRIVATE -w)
+
+# Python messages and stubs for client/python (package actioncache.v1),
+# generated here so they never go stale: build/python on PYTHONPATH beside
+# client/python.
+find_program(AC_GRPC_PYTHON_PLUGIN grpc_python_plugin)
+if(AC_GRPC_PYTHON_PLUGIN)
+  set(AC_PYTHON_OUT ${PROJECT_BINARY_DIR}/python)
+  file(MAKE_DIRECTORY ${AC_PYTHON_OUT})
+  set(AC_PYTHON_STUBS)
+  foreach(proto actioncache/v1/tensor.proto actioncache/v1/policy_service.proto
+                actioncache/v1/cache_service.proto)
+    get_filename_component(stem ${proto} NAME_WE)
+    set(base ${AC_PYTHON_OUT}/actioncache/v1/${stem})
+    add_custom_command(
+      OUTPUT ${base}_pb2.py ${base}_pb2_grpc.py
+      COMMAND protobuf::protoc --proto_path=${CMAKE_CURRENT_SOURCE_DIR}
+        --python_out=${AC_PYTHON_OUT} --grpc_python_out=${AC_PYTHON_OUT}
+        --plugin=protoc-gen-grpc_python=${AC_GRPC_PYTHON_PLUGIN} ${proto}
+      DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${proto}
+      WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+      COMMENT "protoc --python_out ${proto}")
+    list(APPEND AC_PYTHON_STUBS ${base}_pb2.py ${base}_pb2_grpc.py)
+  endforeach()
+  add_custom_target(python_stubs ALL DEPENDS ${AC_PYTHON_STUBS})
+endif()

@@ -11,7 +11,7 @@ PACKAGES=(
   libcpp-httplib-dev zlib1g-dev libssl-dev prometheus-cpp-dev
   libtorch-dev libopenblas0-pthread python3-torch libjpeg62-turbo-dev
   libsentencepiece-dev sentencepiece python3-sentencepiece
-  python3 python3-grpcio python3-pytest
+  python3 python3-grpcio python3-protobuf python3-numpy python3-pil python3-pytest
 )
 
 missing=()

@@ -16,13 +16,16 @@ if(ACTIONCACHE_WITH_TORCH)
   add_subdirectory(models)
   # pytest over the Python export path (tests/python), with Debian's
   # python3-torch and python3-pytest.
-  execute_process(COMMAND ${AC_SYSTEM_PYTHON} -c "import pytest, torch"
+  # The client's tests start the real binaries (AC_BUILD_DIR); its
+  # protobuf modules are generated into build/python.
+  execute_process(COMMAND ${AC_SYSTEM_PYTHON} -c "import pytest, torch, grpc"
                   RESULT_VARIABLE AC_NO_PYTEST OUTPUT_QUIET ERROR_QUIET)
   if(AC_NO_PYTEST EQUAL 0)
-    add_test(NAME python_export_test
+    add_test(NAME python_test
              COMMAND ${AC_SYSTEM_PYTHON} -m pytest -q -p no:cacheprovider
                      ${CMAKE_CURRENT_SOURCE_DIR}/python)
-    set_tests_properties(python_export_test PROPERTIES LABELS unit)
+    set_tests_properties(python_test PROPERTIES LABELS integration
+      ENVIRONMENT "AC_BUILD_DIR=${PROJECT_BINARY_DIR};PYTHONPATH=${PROJECT_SOURCE_DIR}/client/python:${PROJECT_BINARY_DIR}/python")
   else()
     message(STATUS "pytest or torch missing for ${AC_SYSTEM_PYTHON}: "
                    "no Python tests")
