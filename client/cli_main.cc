@@ -153,10 +153,11 @@ absl::Status Run(const std::string& verb, std::vector<std::string> args) {
                                     absl::GetFlag(FLAGS_seed),
                                     absl::GetFlag(FLAGS_robot), std::cout);
   }
-  if (verb == "health") {
-    return client::WaitForServing(client::MakeChannel(o.channel),
-                                  "actioncache.v1.CacheService",
-                                  absl::Milliseconds(absl::GetFlag(FLAGS_wait_ms)));
+  if (verb == "health") {  // health [SERVICE]: a cache_service by default
+    return client::WaitForServing(
+        client::MakeChannel(o.channel),
+        args.empty() ? "actioncache.v1.CacheService" : args[0],
+        absl::Milliseconds(absl::GetFlag(FLAGS_wait_ms)));
   }
   std::unique_ptr<cache::Cache> remote = client::NewRemoteCache(o);
   if (verb == "session") {

@@ -12,6 +12,7 @@ PACKAGES=(
   libtorch-dev libopenblas0-pthread python3-torch libjpeg62-turbo-dev
   libsentencepiece-dev sentencepiece python3-sentencepiece
   python3 python3-grpcio python3-protobuf python3-numpy python3-pil python3-pytest
+  docker-compose
 )
 
 missing=()

@@ -36,3 +36,25 @@ if(ACTIONCACHE_BUILD_SERVICES)
   add_subdirectory(support)
   add_subdirectory(integration)
 endif()
+
+# The compose files parse (Debian's docker-compose; no Docker engine runs).
+find_program(AC_DOCKER_COMPOSE docker-compose)
+if(AC_DOCKER_COMPOSE)
+  add_test(NAME compose_config_test
+           COMMAND ${AC_DOCKER_COMPOSE} -f docker-compose.yml
+                   -f docker-compose.gpu.yml config -q
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(compose_config_test PROPERTIES LABELS unit)
+  # The compose file's services run natively with its commands and ports
+  # (scripts/compose_native.py): the fleet's two episodes end to end. The
+  # compose ports are fixed, so it runs alone.
+  if(ACTIONCACHE_BUILD_SERVICES AND ACTIONCACHE_WITH_TORCH)
+    add_test(NAME compose_native_test
+             COMMAND ${AC_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/compose_native.py
+                     --build_dir=${PROJECT_BINARY_DIR}
+                     --work_dir=${CMAKE_CURRENT_BINARY_DIR}/compose_native
+                     -- --robots=2 --episodes=2)
+    set_tests_properties(compose_native_test PROPERTIES LABELS integration
+                         RUN_SERIAL TRUE TIMEOUT 300)
+  endif()
+endif()

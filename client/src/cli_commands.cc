@@ -220,7 +220,9 @@ const char* CacheCommandsUsage() {
          "  commit NAME ID     commit an episode's staged entries (--robot)\n"
          "  abort NAME ID      discard an episode's staged entries (--robot)\n"
          "  session            scripted fleet session (see --session_*)\n"
-         "  health             wait until the service reports SERVING\n";
+         "  health [SERVICE]   wait until SERVICE (actioncache.v1.CacheService;\n"
+         "                     actioncache.v1.PolicyService for a policy_server\n"
+         "                     at --target) reports SERVING\n";
 }
 
 }  // namespace actioncache::client

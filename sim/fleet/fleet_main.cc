@@ -4,8 +4,10 @@
 #include <iostream>
 
 #include "absl/flags/flag.h"
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
+#include "absl/time/clock.h"
 #include "actioncache/common/program_flags.h"
 #include "actioncache/fleet/fleet.h"
 
@@ -20,7 +22,9 @@ ABSL_FLAG(bool, read_only_cache, false, "look up but never stage");
 ABSL_FLAG(double, t_hit, 0, "T_hit override (0: server default)");
 ABSL_FLAG(int32_t, n_hit, -1, "N_hit override (-1: server default)");
 ABSL_FLAG(uint64_t, noise_seed, 0, "base noise seed (0: fresh noise)");
-ABSL_FLAG(std::string, run_id, "fleet", "episode id prefix");
+ABSL_FLAG(std::string, run_id, "",
+          "episode id prefix; empty: fleet-<start time in ms> (ids must be "
+          "new to a cache that remembers earlier runs)");
 ABSL_FLAG(std::string, csv, "", "write one row per episode here");
 ABSL_FLAG(int32_t, robot_nice, 0,
           "nice value of the robot threads, so the simulator yields the CPU "
@@ -74,6 +78,9 @@ int main(int argc, char** argv) {
   if (absl::GetFlag(FLAGS_n_hit) >= 0) o.predict.set_n_hit(absl::GetFlag(FLAGS_n_hit));
   o.noise_seed = absl::GetFlag(FLAGS_noise_seed);
   o.run_id = absl::GetFlag(FLAGS_run_id);
+  if (o.run_id.empty()) {
+    o.run_id = absl::StrCat("fleet-", absl::ToUnixMillis(absl::Now()));
+  }
   auto episodes = fleet::RunFleet(o);
   if (!episodes.ok()) {
     std::cerr << "fleet failed: " << episodes.status() << "\n";
