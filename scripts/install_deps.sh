@@ -15,6 +15,9 @@ PACKAGES=(
   docker-compose
 )
 
+# kubectl renders deploy/ offline; a kubectl from elsewhere will do.
+command -v kubectl >/dev/null || PACKAGES+=(kubernetes-client)
+
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
