@@ -16,11 +16,9 @@ import sys
 
 import yaml
 
+from project_binaries import BINARIES, binary
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-BINARIES = {"cache_service": "cache_service/cache_service",
-            "policy_server": "server/policy_server",
-            "fleet": "sim/fleet/fleet",
-            "actioncache_cli": "client/actioncache_cli"}
 
 
 def known_flags(path):
@@ -71,8 +69,7 @@ def main():
         if program not in BINARIES:
             continue
         if program not in cache:
-            cache[program] = known_flags(os.path.join(args.build_dir,
-                                                      BINARIES[program]))
+            cache[program] = known_flags(binary(program, args.build_dir))
         for a in argv[1:]:
             m = re.match(r"--([a-z0-9_]+)(=|$)", a)
             if not m:

@@ -22,7 +22,6 @@ go to it), then everything stops. Services whose binary is missing
 import argparse
 import os
 import re
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -30,11 +29,9 @@ import time
 
 import yaml
 
+from project_binaries import binary
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-BINARIES = {"cache_service": "cache_service/cache_service",
-            "policy_server": "server/policy_server",
-            "fleet": "sim/fleet/fleet",
-            "actioncache_cli": "client/actioncache_cli"}
 
 
 def compose_config(profiles):
@@ -69,13 +66,6 @@ def rewrite(arg, name, ports, paths):
     for container, local in paths.items():
         arg = arg.replace(container, local)
     return arg
-
-
-def binary(program, build_dir):
-    if program in BINARIES:
-        path = os.path.join(build_dir, BINARIES[program])
-        return path if os.path.exists(path) else None
-    return shutil.which(program)
 
 
 def order(services):
