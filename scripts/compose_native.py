@@ -13,19 +13,23 @@ Each service's entrypoint + command becomes a process:
     a copy with the targets rewritten).
 Services start in depends_on order, each waited for through its
 healthcheck; the `fleet` service runs in the foreground (extra arguments
-go to it), then everything stops. Services whose binary is missing
-(prometheus without Debian's package) are skipped with a note.
+go to it). Where Prometheus runs (Debian's `prometheus`), the launcher
+then asks it whether it scraped every cache_service target and at least
+one policy_server target ("up" = 1) and fails if not; then everything
+stops. Services whose binary is missing are skipped with a note.
 
   scripts/compose_native.py [--build_dir=build] [--work_dir=DIR]
       [--profile=replicas] [-- FLEET_ARGS...]
 """
 import argparse
+import json
 import os
 import re
 import subprocess
 import sys
 import tempfile
 import time
+import urllib.request
 
 import yaml
 
@@ -63,9 +67,9 @@ def rewrite(arg, name, ports, paths):
                  lambda m: f"127.0.0.1:{ports.get((name, m.group(1)), m.group(1))}",
                  arg)
     arg = re.sub(r"\b([a-z][a-z0-9-]*):(\d+)\b", other, arg)
-    for container, local in paths.items():
-        arg = arg.replace(container, local)
-    return arg
+    # One pass, longest path first: a replacement is never rewritten again.
+    pattern = "|".join(re.escape(p) for p in sorted(paths, key=len, reverse=True))
+    return re.sub(pattern, lambda m: paths[m.group(0)], arg)
 
 
 def order(services):
@@ -94,6 +98,28 @@ def wait_healthy(s, name, ports, paths, build_dir, proc, limit_s=120):
         if proc.poll() is not None:
             return False
         if subprocess.run(cmd, capture_output=True).returncode == 0:
+            return True
+        time.sleep(1)
+    return False
+
+
+def scraped(prometheus_port, limit_s=30):
+    """Whether Prometheus has scraped the services: every cache_service
+    target and one policy_server target up. Polls for up to limit_s."""
+    url = f"http://127.0.0.1:{prometheus_port}/api/v1/query?query=up"
+    for _ in range(int(limit_s)):
+        try:
+            with urllib.request.urlopen(url, timeout=5) as r:
+                result = json.load(r)["data"]["result"]
+        except (OSError, ValueError, KeyError):
+            result = []
+        up = {}
+        for sample in result:
+            job = sample["metric"].get("job")
+            up.setdefault(job, []).append(sample["value"][1] == "1")
+        if up.get("cache_service") and all(up["cache_service"]) and \
+                any(up.get("policy_server", [])):
+            print(f"compose_native: prometheus scraped {up}")
             return True
         time.sleep(1)
     return False
@@ -149,8 +175,10 @@ def main():
             procs.append((name, proc))
             if not wait_healthy(s, name, ports, paths, args.build_dir, proc):
                 sys.exit(f"compose_native: {name} did not become healthy")
-        if os.environ.get("COMPOSE_NATIVE_SCRAPE_WAIT"):
-            time.sleep(float(os.environ["COMPOSE_NATIVE_SCRAPE_WAIT"]))
+        if any(n == "prometheus" for n, _ in procs) and fleet_rc == 0:
+            if not scraped(ports.get(("prometheus", "9090"), "9090")):
+                print("compose_native: prometheus did not scrape the services")
+                fleet_rc = 1
     finally:
         for name, proc in reversed(procs):
             proc.terminate()

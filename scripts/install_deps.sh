@@ -6,13 +6,13 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake ninja-build pkg-config git ca-certificates
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
-  libabsl-dev libspdlog-dev libfmt-dev libeigen3-dev libsqlite3-dev sqlite3
-  libgtest-dev libgmock-dev libbenchmark-dev
+  libabsl-dev libspdlog-dev libfmt-dev libsqlite3-dev sqlite3
+  libgtest-dev
   libcpp-httplib-dev zlib1g-dev libssl-dev prometheus-cpp-dev
   libtorch-dev libopenblas0-pthread python3-torch libjpeg62-turbo-dev
   libsentencepiece-dev sentencepiece python3-sentencepiece
   python3 python3-grpcio python3-protobuf python3-numpy python3-pil python3-pytest
-  docker-compose
+  docker-compose prometheus
 )
 
 # kubectl renders deploy/ offline; a kubectl from elsewhere will do.

@@ -46,8 +46,9 @@ if(AC_DOCKER_COMPOSE)
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(compose_config_test PROPERTIES LABELS unit)
   # The compose file's services run natively with its commands and ports
-  # (scripts/compose_native.py): the fleet's two episodes end to end. The
-  # compose ports are fixed, so it runs alone.
+  # (scripts/compose_native.py): the fleet's two episodes end to end, and
+  # Prometheus (Debian's) scraping both services. The compose ports are
+  # fixed, so it runs alone.
   if(ACTIONCACHE_BUILD_SERVICES AND ACTIONCACHE_WITH_TORCH)
     add_test(NAME compose_native_test
              COMMAND ${AC_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/compose_native.py

@@ -8,7 +8,9 @@
 #include "actioncache/train/corrections.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <cstdio>
 #include <sstream>
 
 #include "actioncache/engine/torchscript_backend.h"
@@ -31,11 +33,16 @@ TrainOptions Quick(int epochs) {
 class CorrectionsTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    path_ = new std::string(::testing::TempDir() + "/corrections_tiny.pt");
+    // One file per test process: ctest runs this suite's tests in parallel.
+    path_ = new std::string(::testing::TempDir() + "/corrections_tiny_" +
+                            std::to_string(getpid()) + ".pt");
     std::ostringstream log;
     ASSERT_TRUE(TrainFlowPolicy(TinyPolicyConfig(), TinyDemos(), Quick(4), *path_, log).ok());
   }
-  static void TearDownTestSuite() { delete path_; }
+  static void TearDownTestSuite() {
+    std::remove(path_->c_str());
+    delete path_;
+  }
   static std::string* path_;
 };
 std::string* CorrectionsTest::path_ = nullptr;
