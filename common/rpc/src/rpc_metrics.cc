@@ -25,7 +25,8 @@ class RpcMetrics {
                       .Name("actioncache_rpc_duration_seconds")
                       .Help("RPC duration from its start to its status, by "
                             "method")
-                      .Register(registry)) {}
+                      .Register(registry)),
+        buckets_(metrics::LatencyBuckets()) {}
 
   void Record(const std::string& method, grpc::StatusCode code,
               double seconds) {
@@ -34,13 +35,13 @@ class RpcMetrics {
               {"code", absl::StatusCodeToString(
                            static_cast<absl::StatusCode>(code))}})
         .Increment();
-    duration_.Add({{"method", method}}, metrics::LatencyBuckets())
-        .Observe(seconds);
+    duration_.Add({{"method", method}}, buckets_).Observe(seconds);
   }
 
  private:
   prometheus::Family<prometheus::Counter>& requests_;
   prometheus::Family<prometheus::Histogram>& duration_;
+  const prometheus::Histogram::BucketBoundaries buckets_;
 };
 
 class RpcMetricsInterceptor final : public grpc::experimental::Interceptor {

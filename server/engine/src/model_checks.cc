@@ -110,27 +110,36 @@ absl::StatusOr<std::vector<std::string>> KeyIgnores(
   return ignores;
 }
 
-}  // namespace
-
-absl::Status RunWarmUpCalls(ModelBackend& model, const ModelInfo& info,
-                            int rounds) {
-  const Observation zero = ZeroObservation(info);
+// `rounds` (>= 1) encode and velocity calls on `zero`; the last encode's
+// outputs.
+absl::StatusOr<std::unique_ptr<EncodedBatch>> Rounds(ModelBackend& model,
+                                                     const ModelInfo& info,
+                                                     const Observation& zero,
+                                                     int rounds) {
   const Observation* batch[] = {&zero};
   std::vector<float> x(info.chunk_size(), 0.0f), v(x.size());
   const int rows[] = {0};
   const float tau[] = {0.0f};
+  std::unique_ptr<EncodedBatch> e;
   for (int round = 0; round < rounds; ++round) {
-    ASSIGN_OR_RETURN(std::unique_ptr<EncodedBatch> e, model.Encode(batch));
+    ASSIGN_OR_RETURN(e, model.Encode(batch));
     RETURN_IF_ERROR(model.Velocity(*e, rows, x, tau, absl::MakeSpan(v)));
   }
-  return absl::OkStatus();
+  return e;
+}
+
+}  // namespace
+
+absl::Status RunWarmUpCalls(ModelBackend& model, const ModelInfo& info,
+                            int rounds) {
+  if (rounds < 1) return absl::OkStatus();
+  return Rounds(model, info, ZeroObservation(info), rounds).status();
 }
 
 absl::Status WarmUpModel(ModelBackend& model, ModelInfo* info) {
-  RETURN_IF_ERROR(RunWarmUpCalls(model, *info, kWarmUpRounds));
   const Observation zero = ZeroObservation(*info);
-  const Observation* batch[] = {&zero};
-  ASSIGN_OR_RETURN(std::unique_ptr<EncodedBatch> e, model.Encode(batch));
+  ASSIGN_OR_RETURN(std::unique_ptr<EncodedBatch> e,
+                   Rounds(model, *info, zero, kWarmUpRounds));
   const std::vector<TensorSpec> outputs = e->Describe();
   for (const TensorSpec& o : outputs) {
     if (o.name == "key_source" && o.shape.size() == 2) {

@@ -15,22 +15,14 @@ double Seconds(int64_t us) { return us * 1e-6; }
 
 }  // namespace
 
+// Index of a path in paths_ and its label, in Record's order.
+constexpr std::array<const char*, 4> kPaths = {"hit", "miss", "fallback",
+                                               "bypass"};
+constexpr std::array<const char*, 5> kStages = {
+    "encode", "projection", "lookup", "action_head", "queue"};
+
 PredictMetrics::PredictMetrics(prometheus::Registry& registry, int num_steps)
-    : total_(prometheus::BuildCounter()
-                 .Name("actioncache_predict_total")
-                 .Help("Predict answers by path: hit, miss, fallback, bypass")
-                 .Register(registry)),
-      seconds_(prometheus::BuildHistogram()
-                   .Name("actioncache_predict_seconds")
-                   .Help("Predict latency in the server, queue included, by "
-                         "path")
-                   .Register(registry)),
-      stage_(prometheus::BuildHistogram()
-                 .Name("actioncache_predict_stage_seconds")
-                 .Help("Predict latency by stage: encode, projection, lookup, "
-                       "action_head, queue")
-                 .Register(registry)),
-      nfe_(prometheus::BuildHistogram()
+    : nfe_(prometheus::BuildHistogram()
                .Name("actioncache_predict_nfe")
                .Help("Velocity evaluations (NFE) per Predict")
                .Register(registry)
@@ -47,25 +39,43 @@ PredictMetrics::PredictMetrics(prometheus::Registry& registry, int num_steps)
                       .Help("Predicts in the batch that served each Predict")
                       .Register(registry)
                       .Add({}, prometheus::Histogram::BucketBoundaries{
-                                   1, 2, 4, 8, 16, 32, 64, 128})) {}
+                                   1, 2, 4, 8, 16, 32, 64, 128})) {
+  auto& total = prometheus::BuildCounter()
+                    .Name("actioncache_predict_total")
+                    .Help("Predict answers by path: hit, miss, fallback, bypass")
+                    .Register(registry);
+  auto& seconds = prometheus::BuildHistogram()
+                      .Name("actioncache_predict_seconds")
+                      .Help("Predict latency in the server, queue included, by "
+                            "path")
+                      .Register(registry);
+  auto& stage = prometheus::BuildHistogram()
+                    .Name("actioncache_predict_stage_seconds")
+                    .Help("Predict latency by stage: encode, projection, "
+                          "lookup, action_head, queue")
+                    .Register(registry);
+  const auto buckets = metrics::LatencyBuckets();
+  for (size_t i = 0; i < kPaths.size(); ++i) {
+    paths_[i] = {&total.Add({{"path", kPaths[i]}}),
+                 &seconds.Add({{"path", kPaths[i]}}, buckets)};
+  }
+  for (size_t i = 0; i < kStages.size(); ++i) {
+    stages_[i] = &stage.Add({{"stage", kStages[i]}}, buckets);
+  }
+}
 
 void PredictMetrics::Record(const engine::PredictOutput& out, bool looked_up) {
-  const char* path = !looked_up           ? "bypass"
-                     : out.cache.fallback ? "fallback"
-                     : out.cache.hit      ? "hit"
-                                          : "miss";
-  total_.Add({{"path", path}}).Increment();
-  seconds_.Add({{"path", path}}, metrics::LatencyBuckets())
-      .Observe(Seconds(out.timing.total_us));
+  const Path& path = paths_[!looked_up           ? 3
+                            : out.cache.fallback ? 2
+                            : out.cache.hit      ? 0
+                                                 : 1];
   const engine::Timing& t = out.timing;
-  for (const auto& [stage, us] :
-       {std::pair{"encode", t.encode_us},
-        std::pair{"projection", t.key_projection_us},
-        std::pair{"lookup", t.lookup_us},
-        std::pair{"action_head", t.action_head_us},
-        std::pair{"queue", t.queue_us}}) {
-    stage_.Add({{"stage", stage}}, metrics::LatencyBuckets())
-        .Observe(Seconds(us));
+  path.total->Increment();
+  path.seconds->Observe(Seconds(t.total_us));
+  const int64_t stage_us[] = {t.encode_us, t.key_projection_us, t.lookup_us,
+                              t.action_head_us, t.queue_us};
+  for (size_t i = 0; i < stages_.size(); ++i) {
+    stages_[i]->Observe(Seconds(stage_us[i]));
   }
   nfe_.Observe(out.cache.nfe);
   if (out.cache.hit) similarity_.Observe(out.cache.similarity);

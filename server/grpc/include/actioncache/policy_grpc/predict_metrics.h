@@ -21,6 +21,8 @@
 #include <prometheus/histogram.h>
 #include <prometheus/registry.h>
 
+#include <array>
+
 #include "actioncache/engine/policy_engine.h"
 
 namespace actioncache::policy_grpc {
@@ -34,9 +36,14 @@ class PredictMetrics {
   void Record(const engine::PredictOutput& out, bool looked_up);
 
  private:
-  prometheus::Family<prometheus::Counter>& total_;
-  prometheus::Family<prometheus::Histogram>& seconds_;
-  prometheus::Family<prometheus::Histogram>& stage_;
+  // The series of one path (hit, miss, fallback, bypass) and one stage,
+  // resolved once here so Record does no label lookups.
+  struct Path {
+    prometheus::Counter* total;
+    prometheus::Histogram* seconds;
+  };
+  std::array<Path, 4> paths_;
+  std::array<prometheus::Histogram*, 5> stages_;
   prometheus::Histogram& nfe_;
   prometheus::Histogram& similarity_;
   prometheus::Histogram& batch_size_;
