@@ -15,6 +15,7 @@ add_library(ac_cache
   src/sqlite_tables.cc
   src/sqlite_provenance.cc
   src/sqlite_store.cc
+  src/observed_store.cc
   src/checkpoint_codec.cc
   src/namespace_state.cc
   src/namespace_episodes.cc

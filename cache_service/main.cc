@@ -65,8 +65,11 @@ namespace {
 using actioncache::cache::CacheOptions;
 using actioncache::cache::LocalCache;
 
-CacheOptions CacheOptionsFromFlags() {
+CacheOptions CacheOptionsFromFlags(prometheus::Registry* metrics) {
   CacheOptions o;
+  if (metrics != nullptr) {
+    o.store_observer = actioncache::cache_grpc::NewStoreWriteMetrics(*metrics);
+  }
   o.db_path = absl::GetFlag(FLAGS_db_path);
   o.sync_full = absl::GetFlag(FLAGS_sync) != "normal";
   o.default_pending_ttl = absl::Seconds(absl::GetFlag(FLAGS_pending_ttl_s));
@@ -78,7 +81,8 @@ CacheOptions CacheOptionsFromFlags() {
 
 // The store, wrapped in a trace recorder when --trace_out is set. The
 // trace file is opened first so a bad path fails before a long recovery.
-absl::StatusOr<std::unique_ptr<LocalCache>> OpenCache() {
+absl::StatusOr<std::unique_ptr<LocalCache>> OpenCache(
+    prometheus::Registry* metrics) {
   std::shared_ptr<actioncache::cache::TraceWriter> writer;
   if (const std::string path = absl::GetFlag(FLAGS_trace_out); !path.empty()) {
     actioncache::cache::TraceWriterOptions trace_options;
@@ -88,7 +92,7 @@ absl::StatusOr<std::unique_ptr<LocalCache>> OpenCache() {
     writer = *std::move(opened);
     spdlog::info("recording query traffic to {}", path);
   }
-  auto cache = actioncache::cache::OpenLocalCache(CacheOptionsFromFlags());
+  auto cache = actioncache::cache::OpenLocalCache(CacheOptionsFromFlags(metrics));
   if (!cache.ok() || writer == nullptr) return cache;
   return actioncache::cache::NewTracingCache(*std::move(cache),
                                              std::move(writer));
@@ -151,7 +155,7 @@ int Serve() {
                absl::GetFlag(FLAGS_db_path));
 
   const absl::Time start = absl::Now();
-  auto cache = OpenCache();
+  auto cache = OpenCache(server_options.metrics);
   if (!cache.ok()) {
     spdlog::critical("start-up failed: {}", cache.status().ToString());
     return 1;

@@ -241,6 +241,9 @@ absl::StatusOr<std::unique_ptr<LocalCache>> OpenLocalCache(
   store_options.sync_full = options.sync_full;
   ASSIGN_OR_RETURN(std::unique_ptr<Store> store,
                    OpenSqliteStore(store_options));
+  if (options.store_observer) {
+    store = NewObservedStore(std::move(store), options.store_observer);
+  }
   auto cache = std::make_unique<LocalCacheImpl>(options, std::move(store));
   RETURN_IF_ERROR(cache->Recover());
   return cache;

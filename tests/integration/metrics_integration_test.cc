@@ -101,6 +101,12 @@ TEST_F(MetricsTest, CountersMoveWithTheTraffic) {
                           "result=\"hit\"}"),
             1);
   EXPECT_GT(Sample(cache, "actioncache_cache_capacity{namespace=\"metrics\"}"), 0);
+  EXPECT_EQ(Sample(cache, "actioncache_store_write_seconds_count{op=\"commit\"}"),
+            1);
+  EXPECT_GT(Sample(cache, "actioncache_store_write_seconds_sum{op=\"commit\"}"),
+            0);
+  EXPECT_EQ(Sample(cache, "actioncache_store_write_failures_total{op=\"commit\"}"),
+            0);
   EXPECT_EQ(Sample(cache, "actioncache_rpc_requests_total{code=\"OK\",method=\""
                           "/actioncache.v1.CacheService/Commit\"}"),
             1);

@@ -8,6 +8,8 @@
 #include <string>
 #include <thread>
 
+#include "absl/synchronization/mutex.h"
+
 #include "actioncache/common/clock.h"
 #include "../support/cache_episodes.h"
 
@@ -62,9 +64,10 @@ class CacheTest : public ::testing::Test {
       std::remove((path_ + suffix).c_str());
     }
   }
-  void Reopen() {
+  void Reopen(StoreObserver observer = nullptr) {
     cache_.reset();
     CacheOptions o;
+    o.store_observer = std::move(observer);
     o.db_path = path_;
     o.clock = &clock_;
     o.default_pending_ttl = absl::Seconds(60);
@@ -168,6 +171,28 @@ TEST_F(CacheTest, AbortDiscardsAndCommitAfterAbortFails) {
             absl::StatusCode::kFailedPrecondition);
   EXPECT_FALSE(Find(1).hit);
   EXPECT_EQ(cache_->GetStats(kNs)->aborts, 1);
+}
+
+TEST_F(CacheTest, StoreObserverSeesEachDurableWriteOnce) {
+  struct Seen {
+    absl::Mutex mu;
+    std::vector<std::string> writes;
+  };
+  auto seen = std::make_shared<Seen>();
+  Reopen([seen](StoreWrite write, absl::Duration took, bool ok) {
+    absl::MutexLock lock(&seen->mu);
+    seen->writes.push_back(std::string(StoreWriteName(write)) +
+                           (ok && took >= absl::ZeroDuration() ? "" : "!"));
+  });
+  StageAndCommit("ep", {Entry(0, 1, 1.f)});
+  ASSERT_TRUE(StageAs(*cache_, kNs, kFp, "bad", {Entry(0, 2, 1.f)}).ok());
+  ASSERT_TRUE(AbortAs(*cache_, kNs, "bad", "a").ok());
+  EXPECT_TRUE(AbortAs(*cache_, kNs, "bad", "a")->replayed);  // no write
+  EXPECT_TRUE(Find(1).hit);                                  // reads: none
+  ASSERT_TRUE(cache_->Checkpoint().ok());
+  absl::MutexLock lock(&seen->mu);
+  EXPECT_EQ(seen->writes, (std::vector<std::string>{"commit", "outcome",
+                                                    "checkpoint"}));
 }
 
 TEST_F(CacheTest, AbortAfterCommitFails) {

@@ -1,10 +1,16 @@
 #include "actioncache/cache_grpc/cache_metrics.h"
 
+#include <prometheus/counter.h>
+#include <prometheus/histogram.h>
 #include <prometheus/metric_family.h>
+
+#include <array>
 
 #include <functional>
 #include <string>
 #include <vector>
+
+#include "actioncache/metrics/metrics_server.h"
 
 namespace actioncache::cache_grpc {
 namespace {
@@ -100,10 +106,39 @@ class CacheCollector final : public prometheus::Collectable {
   const std::vector<Series> series_;
 };
 
+// One histogram and one failure counter per kind of write, made at start.
+struct StoreWriteSeries {
+  static constexpr int kKinds = 6;
+  std::array<prometheus::Histogram*, kKinds> seconds{};
+  std::array<prometheus::Counter*, kKinds> failures{};
+};
+
 }  // namespace
 
 std::shared_ptr<prometheus::Collectable> NewCacheCollector(cache::Cache* cache) {
   return std::make_shared<CacheCollector>(cache);
+}
+
+cache::StoreObserver NewStoreWriteMetrics(prometheus::Registry& registry) {
+  auto& seconds = prometheus::BuildHistogram()
+                      .Name("actioncache_store_write_seconds")
+                      .Help("A durable store write, its transaction and sync")
+                      .Register(registry);
+  auto& failures = prometheus::BuildCounter()
+                       .Name("actioncache_store_write_failures_total")
+                       .Help("Durable store writes that failed")
+                       .Register(registry);
+  auto series = std::make_shared<StoreWriteSeries>();
+  for (int i = 0; i < StoreWriteSeries::kKinds; ++i) {
+    const std::string op = cache::StoreWriteName(cache::StoreWrite(i));
+    series->seconds[i] = &seconds.Add({{"op", op}}, metrics::LatencyBuckets());
+    series->failures[i] = &failures.Add({{"op", op}});
+  }
+  return [series](cache::StoreWrite write, absl::Duration took, bool ok) {
+    const int i = static_cast<int>(write);
+    series->seconds[i]->Observe(absl::ToDoubleSeconds(took));
+    if (!ok) series->failures[i]->Increment();
+  };
 }
 
 }  // namespace actioncache::cache_grpc

@@ -35,6 +35,7 @@
 #include "absl/strings/string_view.h"
 #include "absl/time/time.h"
 #include "absl/types/span.h"
+#include "actioncache/cache/store.h"
 #include "actioncache/cache/types.h"
 #include "actioncache/common/clock.h"
 
@@ -120,6 +121,8 @@ struct CacheOptions {
   // Time source (TTL, outcome timestamps). nullptr: the system clock.
   // Not owned; must outlive the cache.
   const Clock* clock = nullptr;
+  // Told the duration of every durable store write (metrics); empty: none.
+  StoreObserver store_observer;
 };
 
 // Maintenance a long-running owner calls periodically.

@@ -141,6 +141,29 @@ struct SqliteStoreOptions {
   absl::Duration busy_timeout = absl::Seconds(5);
 };
 
+// The durable writes a StoreObserver is told about.
+enum class StoreWrite {
+  kCommit,      // ApplyCommit
+  kOutcome,     // RecordOutcome (abort, expiry)
+  kEvict,       // EvictEntries
+  kPurge,       // PurgeEntries
+  kCheckpoint,  // SaveCheckpoint
+  kNamespace,   // CreateNamespace, UpdateNamespace, DropNamespace
+};
+// "commit", "outcome", "evict", "purge", "checkpoint", "namespace".
+const char* StoreWriteName(StoreWrite write);
+
+// Called after each durable write returns, with how long it took (the
+// transaction and its sync) and whether it succeeded. Called on the
+// writer's thread, outside the store's lock; must be thread-safe.
+using StoreObserver =
+    std::function<void(StoreWrite write, absl::Duration took, bool ok)>;
+
+// `store` with every mutating call timed and reported to `observer`;
+// reads pass through untimed. Thread-safety: that of `store`.
+std::unique_ptr<Store> NewObservedStore(std::unique_ptr<Store> store,
+                                        StoreObserver observer);
+
 // SQLite in WAL mode. Fails if the file cannot be opened or its schema is
 // from an incompatible version.
 absl::StatusOr<std::unique_ptr<Store>> OpenSqliteStore(

@@ -16,11 +16,20 @@
 //   actioncache_cache_purged_entries_total{namespace}     counter
 //
 // Counters restart from the last checkpoint after a restart.
-// Thread-safety: Collect may run concurrently with cache calls.
+//
+// NewStoreWriteMetrics times the store's durable writes as they happen:
+//
+//   actioncache_store_write_seconds{op}        histogram
+//   actioncache_store_write_failures_total{op} counter
+//
+// op: commit, outcome, evict, purge, checkpoint, namespace.
+// Thread-safety: Collect and the observer may run concurrently with cache
+// calls and with each other.
 #ifndef ACTIONCACHE_CACHE_GRPC_CACHE_METRICS_H_
 #define ACTIONCACHE_CACHE_GRPC_CACHE_METRICS_H_
 
 #include <prometheus/collectable.h>
+#include <prometheus/registry.h>
 
 #include <memory>
 
@@ -30,6 +39,10 @@ namespace actioncache::cache_grpc {
 
 // `cache` is not owned and must outlive the collector's use.
 std::shared_ptr<prometheus::Collectable> NewCacheCollector(cache::Cache* cache);
+
+// An observer for CacheOptions::store_observer that records into
+// `registry`, which must outlive it.
+cache::StoreObserver NewStoreWriteMetrics(prometheus::Registry& registry);
 
 }  // namespace actioncache::cache_grpc
 
