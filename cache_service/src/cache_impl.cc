@@ -204,7 +204,10 @@ class LocalCacheImpl final : public LocalCache {
  private:
   using Ptr = std::shared_ptr<NamespaceState>;
 
+  // INVALID_ARGUMENT for a name no namespace can have, NOT_FOUND for an
+  // unknown one.
   absl::StatusOr<Ptr> Find(absl::string_view name) {
+    RETURN_IF_ERROR(ValidateName("namespace", name));
     absl::MutexLock lock(&map_mu_);
     auto it = namespaces_.find(std::string(name));
     if (it == namespaces_.end()) {

@@ -2,42 +2,28 @@
 cache_service and a policy_server serving the Python test policy
 (tests/models/make_python_policy.py). Needs AC_BUILD_DIR (ctest sets it)."""
 import os
-import subprocess
 import time
 
 import numpy as np
 import pytest
 
 from actioncache.client import ActionCacheError, PolicyClient
+from local_services import start, wait_for_port
 
 BUILD = os.environ.get("AC_BUILD_DIR", "")
 pytestmark = pytest.mark.skipif(not BUILD, reason="AC_BUILD_DIR not set")
 
 
-def _port(path, proc, limit_s=30.0):
-    for _ in range(int(limit_s / 0.05)):
-        if os.path.exists(path) and open(path).read().strip():
-            return int(open(path).read())
-        if proc.poll() is not None:
-            break
-        time.sleep(0.05)
-    raise RuntimeError(f"no port in {path}")
-
-
-def _start(args, log):
-    return subprocess.Popen(args, stdout=open(log, "w"), stderr=subprocess.STDOUT)
-
-
 @pytest.fixture(scope="module")
 def target(tmp_path_factory):
     d = tmp_path_factory.mktemp("services")
-    cache = _start([f"{BUILD}/cache_service/cache_service", "--listen=127.0.0.1:0",
+    cache = start([f"{BUILD}/cache_service/cache_service", "--listen=127.0.0.1:0",
                     f"--port_file={d}/cache.port", f"--db_path={d}/cache.db"],
                    d / "cache.log")
     procs = [cache]
     try:
-        cache_port = _port(d / "cache.port", cache)
-        policy = _start([f"{BUILD}/server/policy_server",
+        cache_port = wait_for_port(d / "cache.port", cache)
+        policy = start([f"{BUILD}/server/policy_server",
                          f"--model={BUILD}/tests/models/python_policy.pt",
                          f"--cache=127.0.0.1:{cache_port}",
                          "--cache_namespace=python-client", "--key_dim=32",
@@ -45,7 +31,7 @@ def target(tmp_path_factory):
                          "--max_queue_delay_us=0", "--listen=127.0.0.1:0",
                          f"--port_file={d}/policy.port"], d / "policy.log")
         procs.append(policy)
-        address = f"127.0.0.1:{_port(d / 'policy.port', policy)}"
+        address = f"127.0.0.1:{wait_for_port(d / 'policy.port', policy)}"
         client = PolicyClient(address)
         for _ in range(100):  # until it answers, at most 10 s
             try:

@@ -27,8 +27,11 @@ StagedEntry Entry(int64_t step, int axis) {
 
 class CacheEpisodesTest : public ::testing::Test {
  protected:
-  void SetUp() override {
+  void SetUp() override { Reopen(1'000'000); }
+  void Reopen(int64_t max_pending_entries) {
+    cache_.reset();
     CacheOptions o;
+    o.max_pending_entries = max_pending_entries;
     o.db_path = ":memory:";
     o.sync_full = false;
     o.clock = &clock_;
@@ -59,6 +62,21 @@ class CacheEpisodesTest : public ::testing::Test {
   ManualClock clock_{absl::FromUnixSeconds(1'700'000'000)};
   std::unique_ptr<LocalCache> cache_;
 };
+
+TEST_F(CacheEpisodesTest, AStepNamedTwiceInOneStageCountsOnceInTheBudget) {
+  Reopen(/*max_pending_entries=*/2);
+  ASSERT_TRUE(Open("ep-1", "arm-1").ok());
+  ASSERT_TRUE(Stage("ep-1", "arm-1", {Entry(0, 1), Entry(0, 2)}).ok());
+  EXPECT_EQ(cache_->GetStats(kNs)->pending_entries, 1);
+  ASSERT_TRUE(Commit("ep-1", "arm-1", std::nullopt).ok());
+  EXPECT_EQ(cache_->GetStats(kNs)->pending_entries, 0);
+  EXPECT_EQ(cache_->GetStats(kNs)->pending_episodes, 0);
+  // The whole budget is free again.
+  ASSERT_TRUE(Open("ep-2", "arm-1").ok());
+  EXPECT_TRUE(Stage("ep-2", "arm-1", {Entry(0, 1), Entry(1, 2)}).ok());
+  EXPECT_EQ(Stage("ep-2", "arm-1", {Entry(2, 3)}).code(),
+            absl::StatusCode::kResourceExhausted);
+}
 
 TEST_F(CacheEpisodesTest, OnlyTheOwnerActsOnItsEpisode) {
   EXPECT_EQ(Stage("ep", "arm-1", {Entry(0, 0)}).code(),

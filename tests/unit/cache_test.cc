@@ -212,6 +212,18 @@ TEST_F(CacheTest, UnknownEpisodeAndNamespaceAreNotFound) {
             absl::StatusCode::kNotFound);
 }
 
+TEST_F(CacheTest, ANameNoNamespaceCanHaveIsInvalidNotUnknown) {
+  for (const std::string name : {std::string(""), std::string("n\xc3\xa9"),
+                                 std::string(65, 'a'), std::string("a b")}) {
+    EXPECT_EQ(cache_->GetNamespace(name).status().code(),
+              absl::StatusCode::kInvalidArgument) << name;
+    EXPECT_EQ(cache_->Lookup(name, kFp, AxisKey(1), {}).status().code(),
+              absl::StatusCode::kInvalidArgument) << name;
+    EXPECT_EQ(cache_->DropNamespace(name).status().code(),
+              absl::StatusCode::kInvalidArgument) << name;
+  }
+}
+
 TEST_F(CacheTest, BadInputIsRejected) {
   using absl::StatusCode;
   auto code = [&](std::vector<float> key) {

@@ -451,6 +451,47 @@ TEST_F(PolicyEngineTest, BadInputNeverReachesTheModel) {
   EXPECT_EQ(model_.encode_calls.load(), 0);
 }
 
+TEST_F(PolicyEngineTest, ARowWithANonFiniteKeyFailsAloneInItsBatch) {
+  EngineOptions o;
+  o.max_batch = 2;
+  o.max_queue_delay = absl::Milliseconds(300);
+  auto engine = Engine(o);
+  ASSERT_TRUE(engine->StartEpisode("ep-0", "arm-1", "").ok());
+  ASSERT_TRUE(engine->PredictSync(Input("ep-0", {1, 2, 3, 4})).ok());
+  ASSERT_TRUE(Succeed(*engine, "ep-0").ok());
+  // A finite but huge state overflows its key; the other row still hits.
+  // Tried until the two calls share a batch (threads may start apart).
+  absl::StatusOr<PredictOutput> huge, good;
+  for (int attempt = 0; attempt < 5; ++attempt) {
+    OneRound(*engine, 2, 0);  // both robots are known as active
+    std::thread a([&] {
+      huge = engine->PredictSync(Input("ep-0", {3e38f, 3e38f, 3e38f, 3e38f}));
+    });
+    std::thread b([&] { good = engine->PredictSync(Input("ep-1", {1, 2, 3, 4})); });
+    a.join();
+    b.join();
+    if (good.ok() && good->timing.batch_size == 2) break;
+  }
+  EXPECT_EQ(huge.status().code(), absl::StatusCode::kInvalidArgument)
+      << huge.status();
+  ASSERT_TRUE(good.ok()) << good.status();
+  EXPECT_EQ(good->timing.batch_size, 2);
+  EXPECT_TRUE(good->cache.hit);
+  EXPECT_FALSE(good->cache.fallback);
+  EXPECT_EQ(good->cache.nfe, 1);
+}
+
+TEST_F(PolicyEngineTest, AnAllZeroKeyIsAMissWithoutTheCache) {
+  auto engine = Engine();
+  ASSERT_TRUE(engine->StartEpisode("ep-0", "arm-1", "").ok());
+  auto zero = engine->PredictSync(Input("ep-0", {0, 0, 0, 0}));
+  ASSERT_TRUE(zero.ok()) << zero.status();
+  EXPECT_FALSE(zero->cache.hit);
+  EXPECT_FALSE(zero->cache.fallback);
+  EXPECT_FALSE(zero->cache.staged);
+  EXPECT_EQ(zero->cache.nfe, 10);
+}
+
 TEST_F(PolicyEngineTest, OtherKeySpaceInTheNamespaceIsRefused) {
   cache::NamespaceConfig other;
   other.key_space_fingerprint = "someone-else";

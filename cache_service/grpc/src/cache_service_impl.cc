@@ -154,9 +154,12 @@ grpc::ServerUnaryReactor* CacheServiceImpl::LookupBatch(
     v1::LookupBatchResponse* resp) {
   const int max_keys = options_.max_batch_keys;
   return Inline(ctx, Access::kData, [req, resp, max_keys](cache::Cache& c) -> absl::Status {
-    if (req->keys_size() == 0 || req->keys_size() > max_keys) {
-      return absl::ResourceExhaustedError(
-          absl::StrCat("LookupBatch takes 1..", max_keys, " keys"));
+    if (req->keys_size() == 0) {
+      return absl::InvalidArgumentError("LookupBatch needs at least one key");
+    }
+    if (req->keys_size() > max_keys) {
+      return absl::ResourceExhaustedError(absl::StrCat(
+          "LookupBatch takes at most ", max_keys, " keys (--max_batch_keys)"));
     }
     cache::LookupOptions options = FromProto(req->options());
     options.steps = FromProto(req->steps());

@@ -46,6 +46,8 @@ class CacheBinding {
   cache::Cache* cache() const { return cache_; }
   // Capture step of each level (N - N_hit), in level order.
   const std::vector<int>& level_steps() const { return level_steps_; }
+  // The N_hit of each level, in level order.
+  const std::vector<int>& n_hit_levels() const { return n_hit_levels_; }
   // Index of the level that serves `n_hit`, or -1.
   int LevelOf(int n_hit) const;
 

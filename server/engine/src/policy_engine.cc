@@ -1,9 +1,12 @@
 #include "actioncache/engine/policy_engine.h"
 
+#include <algorithm>
+#include <cmath>
 #include <thread>
 
 #include "absl/container/flat_hash_map.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
 #include "absl/synchronization/notification.h"
 #include "actioncache/common/splitmix64.h"
 #include "actioncache/common/status_macros.h"
@@ -33,6 +36,22 @@ struct RowPlan {
   cache::LookupResult lookup;
   std::vector<float> key;
 };
+
+// A row whose key the cache would refuse leaves the lookup alone, so it
+// cannot fail its batch's: a non-finite key (an input far outside the
+// model's range overflowed the embedding or the projection) fails the row;
+// an all-zero key is a miss served without the cache.
+void CheckRowKey(RowPlan& plan) {
+  const auto& k = plan.key;
+  if (!std::all_of(k.begin(), k.end(), [](float x) { return std::isfinite(x); })) {
+    plan.use_cache = false;
+    plan.error = absl::InvalidArgumentError(
+        "the observation's cache key is not finite: an input is far outside "
+        "the model's range");
+  } else if (std::all_of(k.begin(), k.end(), [](float x) { return x == 0; })) {
+    plan.use_cache = false;
+  }
+}
 
 // Also notes when the last velocity call ended: a row's action-head time
 // runs to the call that finished it, not to when earlier rows of the same
@@ -197,7 +216,9 @@ absl::Status PolicyEngineImpl::Admit(Pending& p) {
     p.level = binding_->LevelOf(p.n_hit);
     if (p.level < 0) {
       return absl::InvalidArgumentError(absl::StrCat(
-          "n_hit ", p.n_hit, " is not one of the cached levels"));
+          "n_hit ", p.n_hit, " is not one of the cached levels (",
+          absl::StrJoin(binding_->n_hit_levels(), ","),
+          "); policy_server --n_hit_levels sets them"));
     }
   }
   if (p.in.deadline < absl::Now()) {
@@ -290,6 +311,7 @@ std::vector<RowPlan> PolicyEngineImpl::PlanCache(std::vector<Pending>& batch,
   const int d = options_.key_dim;
   for (size_t i = 0; i < batch.size(); ++i) {
     plans[i].key.assign(keys->begin() + i * d, keys->begin() + (i + 1) * d);
+    if (plans[i].use_cache) CheckRowKey(plans[i]);
   }
   start = absl::Now();
   const absl::Status looked = LookupPrefetching(batch, plans);

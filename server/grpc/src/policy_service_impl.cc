@@ -225,6 +225,8 @@ grpc::ServerUnaryReactor* PolicyServiceImpl::GetPolicyInfo(
   resp->set_projection_density(o.density);
   resp->set_default_t_hit(o.default_t_hit);
   resp->set_default_n_hit(o.default_n_hit);
+  resp->mutable_n_hit_levels()->Assign(o.n_hit_levels.begin(),
+                                       o.n_hit_levels.end());
   resp->set_device(model_.device);
   resp->set_max_batch_size(o.max_batch);
   auto* reactor = ctx->DefaultReactor();

@@ -1,0 +1,28 @@
+"""Starting the project's binaries on 127.0.0.1 for the Python tests."""
+import os
+import socket
+import subprocess
+import time
+
+
+def start(args, log):
+    """Starts a binary with its output in the file `log`."""
+    return subprocess.Popen(args, stdout=open(log, "w"), stderr=subprocess.STDOUT)
+
+
+def wait_for_port(path, proc, limit_s=30.0):
+    """The port a server wrote to its --port_file, within limit_s."""
+    for _ in range(int(limit_s / 0.05)):
+        if os.path.exists(path) and open(path).read().strip():
+            return int(open(path).read())
+        if proc.poll() is not None:
+            break
+        time.sleep(0.05)
+    raise RuntimeError(f"no port in {path}")
+
+
+def free_port():
+    """A loopback port free now (for flags that take no port 0)."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
