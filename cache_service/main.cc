@@ -14,17 +14,21 @@
 #include "actioncache/cache_grpc/cache_service_impl.h"
 #include "actioncache/metrics/metrics_server.h"
 #include "actioncache/rpc/auth_flags.h"
+#include "actioncache/rpc/log_level.h"
 #include "actioncache/rpc/server_runner.h"
 
 ABSL_FLAG(std::string, listen, "127.0.0.1:50052",
           "host:port to serve on; port 0 picks a free port (see --port_file)");
+ABSL_FLAG(std::string, health_listen, "",
+          "host:port of a plaintext port serving only grpc.health.v1, for "
+          "probes that cannot speak TLS (e.g. 0.0.0.0:50053); empty: none");
 ABSL_FLAG(std::string, port_file, "",
           "if set, write the bound port to this file once listening");
 ABSL_FLAG(std::string, db_path, "actioncache.db",
           "SQLite database of committed entries (created if missing)");
 ABSL_FLAG(std::string, sync, "full",
           "durability of commits: 'full' survives power loss, 'normal' "
-          "survives process crashes only");
+          "survives process crashes only (nothing else is accepted)");
 ABSL_FLAG(int64_t, pending_ttl_s, 600,
           "pending buffers untouched this many seconds expire (namespaces may "
           "override)");
@@ -58,7 +62,7 @@ ABSL_FLAG(std::string, metrics_listen, "",
           "host:port of the Prometheus /metrics endpoint (e.g. "
           "127.0.0.1:9462); empty: no metrics");
 ABSL_FLAG(std::string, log_level, "info",
-          "trace, debug, info, warn, error or off");
+          "trace, debug, info, warn, error, critical or off");
 
 namespace {
 
@@ -120,6 +124,11 @@ void Maintain(LocalCache* cache, absl::Notification* stop) {
 }
 
 int Serve() {
+  if (const std::string sync = absl::GetFlag(FLAGS_sync);
+      sync != "full" && sync != "normal") {
+    spdlog::critical("--sync={}: must be full or normal", sync);
+    return 1;
+  }
   actioncache::rpc::BlockShutdownSignals();
   actioncache::cache_grpc::CacheServiceOptions service_options;
   service_options.io_threads = absl::GetFlag(FLAGS_io_threads);
@@ -130,6 +139,7 @@ int Serve() {
   actioncache::rpc::ServerOptions server_options;
   server_options.listen = absl::GetFlag(FLAGS_listen);
   server_options.port_file = absl::GetFlag(FLAGS_port_file);
+  server_options.health_listen = absl::GetFlag(FLAGS_health_listen);
   server_options.max_message_bytes = absl::GetFlag(FLAGS_max_message_bytes);
   server_options.drain_grace = absl::Milliseconds(absl::GetFlag(FLAGS_drain_grace_ms));
   server_options.health_service = "actioncache.v1.CacheService";
@@ -201,6 +211,11 @@ int main(int argc, char** argv) {
       "Serves actioncache.v1.CacheService: the fleet-shared cache of action "
       "chunks.\nUsage: cache_service --listen=127.0.0.1:50052 "
       "--db_path=/var/lib/actioncache/cache.db");
-  spdlog::set_level(spdlog::level::from_str(absl::GetFlag(FLAGS_log_level)));
+  if (absl::Status s = actioncache::rpc::SetLogLevel(
+          absl::GetFlag(FLAGS_log_level));
+      !s.ok()) {
+    spdlog::critical("{}", s.ToString());
+    return 1;
+  }
   return Serve();
 }

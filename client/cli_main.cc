@@ -3,11 +3,14 @@
 //   actioncache_cli stats pi05
 //   actioncache_cli session --session_episodes=60
 #include <iostream>
+#include <set>
 
 #include "absl/flags/flag.h"
 #include "actioncache/common/program_flags.h"
 #include "actioncache/common/status_macros.h"
+#include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
+#include "absl/strings/strip.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "actioncache/client/channel.h"
@@ -26,7 +29,7 @@ ABSL_FLAG(int64_t, timeout_ms, 5000, "deadline of each call");
 ABSL_FLAG(std::string, tls_ca, "",
           "TLS: PEM file of the CA of the server's certificate (both targets)");
 ABSL_FLAG(std::string, tls_cert, "",
-          "mutual TLS: PEM file of this client's certificate");
+          "mutual TLS (with --tls_ca): PEM file of this client's certificate");
 ABSL_FLAG(std::string, tls_key, "", "mutual TLS: PEM file of its key");
 ABSL_FLAG(std::string, tls_server_name, "",
           "name the server's certificate carries, if not the target's host");
@@ -46,10 +49,10 @@ ABSL_FLAG(std::string, fingerprint, "", "ns-create: key-space fingerprint");
 ABSL_FLAG(int32_t, key_dim, 500, "ns-create: key dimension d");
 ABSL_FLAG(std::string, value_shape, "50,6", "ns-create: chunk shape H,A");
 ABSL_FLAG(std::string, tau_levels, "0.9", "ns-create: comma-separated taus");
-ABSL_FLAG(int64_t, capacity, 3000, "ns-create / ns-update: capacity C");
+ABSL_FLAG(int64_t, capacity, 3000, "ns-create / ns-update (when given): capacity C in entries");
 ABSL_FLAG(std::string, policy, "lru", "ns-create: lru, lfu, fifo or random");
-ABSL_FLAG(float, t_hit, 0.85f, "ns-create / ns-update: default T_hit");
-ABSL_FLAG(bool, read_only, false, "ns-create / ns-update: read-only");
+ABSL_FLAG(float, t_hit, 0.85f, "ns-create / ns-update (when given): default T_hit");
+ABSL_FLAG(bool, read_only, false, "ns-create / ns-update (when given): read-only");
 ABSL_FLAG(std::string, session_namespace, "session", "session: namespace");
 ABSL_FLAG(int32_t, session_episodes, 60, "session: episodes to run");
 ABSL_FLAG(int32_t, session_steps, 20, "session: steps per episode");
@@ -60,6 +63,23 @@ ABSL_FLAG(double, session_success_rate, 0.8, "session: episode success rate");
 ABSL_FLAG(uint64_t, session_seed, 1, "session: random seed");
 
 namespace {
+
+// The flags named on the command line (--NAME, --NAME=V, --noNAME), so
+// ns-update sends only those, whatever their values.
+std::set<std::string> GivenFlags(int argc, char** argv) {
+  std::set<std::string> given;
+  for (int i = 1; i < argc; ++i) {
+    absl::string_view arg = argv[i];
+    if (arg == "--") break;
+    if (!absl::ConsumePrefix(&arg, "--") && !absl::ConsumePrefix(&arg, "-")) {
+      continue;
+    }
+    const std::string name(arg.substr(0, arg.find('=')));
+    given.insert(name);
+    if (absl::StartsWith(name, "no")) given.insert(name.substr(2));
+  }
+  return given;
+}
 
 namespace cache = actioncache::cache;
 namespace client = actioncache::client;
@@ -80,7 +100,8 @@ absl::StatusOr<std::vector<T>> ParseList(const std::string& text) {
   return out;
 }
 
-absl::Status FillContext(client::CliContext& ctx) {
+absl::Status FillContext(const std::set<std::string>& given,
+                         client::CliContext& ctx) {
   cache::NamespaceConfig& c = ctx.ns_config;
   c.key_space_fingerprint = absl::GetFlag(FLAGS_fingerprint);
   c.key_dim = absl::GetFlag(FLAGS_key_dim);
@@ -97,11 +118,9 @@ absl::Status FillContext(client::CliContext& ctx) {
   c.default_t_hit = absl::GetFlag(FLAGS_t_hit);
   c.read_only = absl::GetFlag(FLAGS_read_only);
   // ns-update changes only what was given on the command line.
-  if (absl::GetFlag(FLAGS_t_hit) != 0.85f) {
-    ctx.ns_update.default_t_hit = c.default_t_hit;
-  }
-  if (absl::GetFlag(FLAGS_capacity) != 3000) ctx.ns_update.capacity = c.capacity;
-  ctx.ns_update.read_only = c.read_only;
+  if (given.count("t_hit")) ctx.ns_update.default_t_hit = c.default_t_hit;
+  if (given.count("capacity")) ctx.ns_update.capacity = c.capacity;
+  if (given.count("read_only")) ctx.ns_update.read_only = c.read_only;
   cache::PurgeFilter& f = ctx.purge;
   if (!absl::GetFlag(FLAGS_robot).empty()) f.robot_id = absl::GetFlag(FLAGS_robot);
   if (!absl::GetFlag(FLAGS_episode).empty()) {
@@ -132,7 +151,8 @@ client::SessionOptions SessionFromFlags() {
   return o;
 }
 
-absl::Status Run(const std::string& verb, std::vector<std::string> args) {
+absl::Status Run(const std::set<std::string>& given, const std::string& verb,
+                 std::vector<std::string> args) {
   client::RemoteCacheOptions o;
   o.channel.target = absl::GetFlag(FLAGS_target);
   o.channel.tls_server_name = absl::GetFlag(FLAGS_tls_server_name);
@@ -169,7 +189,7 @@ absl::Status Run(const std::string& verb, std::vector<std::string> args) {
   ctx.out = &std::cout;
   ctx.seed = absl::GetFlag(FLAGS_seed);
   ctx.robot_id = absl::GetFlag(FLAGS_robot);
-  if (absl::Status s = FillContext(ctx); !s.ok()) return s;
+  if (absl::Status s = FillContext(given, ctx); !s.ok()) return s;
   return client::RunCacheCommand(verb, ctx);
 }
 
@@ -188,7 +208,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   const absl::Status s =
-      Run(rest[1], std::vector<std::string>(rest.begin() + 2, rest.end()));
+      Run(GivenFlags(argc, argv), rest[1],
+          std::vector<std::string>(rest.begin() + 2, rest.end()));
   if (!s.ok()) {
     std::cerr << "error: " << s << "\n";
     return 1;

@@ -32,9 +32,14 @@ FROM runtime AS cache-service
 COPY --from=build /opt/actioncache/build/cache_service/cache_service /usr/local/bin/
 VOLUME /var/lib/actioncache
 EXPOSE 50052 9462
+EXPOSE 50053
 HEALTHCHECK --interval=10s --timeout=5s --start-period=30s \
-  CMD ["actioncache_cli", "--target=127.0.0.1:50052", "--wait_ms=3000", "health"]
+  CMD ["actioncache_cli", "--target=127.0.0.1:50053", "--wait_ms=3000", \
+       "health", "actioncache.v1.CacheService"]
+# Refuses to start without credentials (TLS or --token_file) unless given
+# --allow_insecure_remote: see docs/DEPLOYMENT.md.
 ENTRYPOINT ["cache_service", "--listen=0.0.0.0:50052", \
+            "--health_listen=0.0.0.0:50053", \
             "--db_path=/var/lib/actioncache/cache.db", \
             "--metrics_listen=0.0.0.0:9462"]
 
@@ -51,10 +56,13 @@ COPY --from=build /opt/actioncache/build/server/engine/libac_spm_shim.so \
      /opt/actioncache/build/server/engine/
 COPY --from=build /opt/actioncache/models/demo_policy.pt /opt/actioncache/models/
 EXPOSE 50051 9461
+EXPOSE 50054
 HEALTHCHECK --interval=10s --timeout=5s --start-period=60s \
-  CMD ["actioncache_cli", "--target=127.0.0.1:50051", "--wait_ms=3000", \
+  CMD ["actioncache_cli", "--target=127.0.0.1:50054", "--wait_ms=3000", \
        "health", "actioncache.v1.PolicyService"]
+# Needs credentials or --allow_insecure_remote, as cache-service does.
 ENTRYPOINT ["policy_server", "--listen=0.0.0.0:50051", \
+            "--health_listen=0.0.0.0:50054", \
             "--metrics_listen=0.0.0.0:9461"]
 CMD ["--model=/opt/actioncache/models/demo_policy.pt"]
 

@@ -16,15 +16,13 @@ import sys
 
 import yaml
 
-from project_binaries import BINARIES, binary
+from project_binaries import BINARIES, binary, helpfull
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def known_flags(path):
-    out = subprocess.run([path, "--helpfull"], capture_output=True, text=True)
-    return set(re.findall(r"^\s+--([a-z0-9_]+) \(", out.stdout + out.stderr,
-                          re.MULTILINE))
+    return {f.name for f in helpfull(path)}
 
 
 def containers(docs):

@@ -20,18 +20,22 @@
 #include "actioncache/policy_grpc/policy_service_impl.h"
 #include "actioncache/common/status_macros.h"
 #include "actioncache/rpc/auth_flags.h"
+#include "actioncache/rpc/log_level.h"
 #include "actioncache/rpc/server_runner.h"
 
 ABSL_FLAG(std::string, listen, "127.0.0.1:50051",
           "host:port to serve on; port 0 picks a free port (see --port_file)");
+ABSL_FLAG(std::string, health_listen, "",
+          "host:port of a plaintext port serving only grpc.health.v1, for "
+          "probes that cannot speak TLS (e.g. 0.0.0.0:50054); empty: none");
 ABSL_FLAG(std::string, port_file, "", "write the bound port here once listening");
 ABSL_FLAG(std::string, model, "", "TorchScript policy file (required)");
 ABSL_FLAG(std::string, device, "cpu", "cpu or cuda:N");
-ABSL_FLAG(int32_t, threads, 1, "LibTorch intra-op threads");
+ABSL_FLAG(int32_t, threads, 1, "LibTorch intra-op threads (0: LibTorch's default)");
 ABSL_FLAG(bool, jit_profiling, false,
           "run TorchScript models with LibTorch's profiling graph executor "
           "(re-optimises over a method's first calls) instead of the legacy "
-          "one (settles by the third call, same steady speed here)");
+          "one (settles by the third call; the steady speed is the same)");
 ABSL_FLAG(int32_t, blas_threads, 0,
           "threads of the OpenBLAS LibTorch runs on (0: OpenBLAS's own, one "
           "per core; 1 on cores shared with busy processes)");
@@ -54,16 +58,24 @@ ABSL_FLAG(std::string, cache_bearer_token_file, "",
           "file holding the bearer token this server sends to the cache "
           "service (a policy_server token of its --token_file)");
 ABSL_FLAG(int64_t, lookup_timeout_ms, 20,
-          "deadline of a cache lookup; past it Predict runs at full NFE");
+          "deadline of a cache lookup; past it Predict runs at full NFE "
+          "(0: the 5 s deadline of the other cache calls)");
 ABSL_FLAG(int32_t, key_dim, 500, "key dimension d");
-ABSL_FLAG(double, density, 0.01, "projection density p");
+ABSL_FLAG(double, density, 0.01,
+          "projection density p: share of non-zero weights, in (0, 1]");
 ABSL_FLAG(uint64_t, projection_seed, 0, "projection seed");
-ABSL_FLAG(double, t_hit, 0.85, "default hit threshold T_hit");
-ABSL_FLAG(int32_t, n_hit, 1, "default steps after a hit, N_hit");
+ABSL_FLAG(double, t_hit, 0.85,
+          "T_hit of namespaces this server creates; a Predict without t_hit "
+          "uses its namespace's default");
+ABSL_FLAG(int32_t, n_hit, 1,
+          "default steps after a hit, N_hit; one of --n_hit_levels");
 ABSL_FLAG(std::string, n_hit_levels, "1",
           "comma-separated N_hit values the cache stores chunks for");
-ABSL_FLAG(int64_t, capacity, 3000, "cache capacity C (new namespaces)");
-ABSL_FLAG(std::string, policy, "lru", "replacement policy of new namespaces");
+ABSL_FLAG(int64_t, capacity, 3000,
+          "cache capacity C in entries (namespaces this server creates)");
+ABSL_FLAG(std::string, policy, "lru",
+          "replacement policy of namespaces this server creates: lru, lfu, "
+          "fifo or random");
 ABSL_FLAG(int32_t, num_steps, 0,
           "denoising steps N of a full generation; 0 = the model's (set 1 "
           "for the base NFE 1 baseline)");
@@ -77,13 +89,16 @@ ABSL_FLAG(int32_t, max_queue, 1024, "queued Predicts before RESOURCE_EXHAUSTED")
 ABSL_FLAG(int64_t, stage_wait_ms, 2000,
           "--cache=embedded: how long EndEpisode(SUCCESS) waits for staged "
           "steps still in flight (a cache_service has its own flag)");
-ABSL_FLAG(int32_t, max_message_bytes, 16 << 20, "largest request or response");
+ABSL_FLAG(int32_t, max_message_bytes, 16 << 20,
+          "largest request or response, in bytes");
 ABSL_FLAG(int64_t, drain_grace_ms, 5000,
-          "on SIGTERM, how long in-flight calls may take before cancellation");
+          "on SIGTERM or SIGINT, how long in-flight calls may take before "
+          "cancellation");
 ABSL_FLAG(std::string, metrics_listen, "",
           "host:port of the Prometheus /metrics endpoint (e.g. "
           "127.0.0.1:9461); empty: no metrics");
-ABSL_FLAG(std::string, log_level, "info", "trace, debug, info, warn, error, off");
+ABSL_FLAG(std::string, log_level, "info",
+          "trace, debug, info, warn, error, critical or off");
 
 namespace {
 
@@ -198,6 +213,7 @@ int Serve() {
   actioncache::rpc::ServerOptions server_options;
   server_options.listen = absl::GetFlag(FLAGS_listen);
   server_options.port_file = absl::GetFlag(FLAGS_port_file);
+  server_options.health_listen = absl::GetFlag(FLAGS_health_listen);
   server_options.max_message_bytes = absl::GetFlag(FLAGS_max_message_bytes);
   server_options.drain_grace =
       absl::Milliseconds(absl::GetFlag(FLAGS_drain_grace_ms));
@@ -258,6 +274,11 @@ int main(int argc, char** argv) {
       argc, argv,
       "Serves actioncache.v1.PolicyService for a TorchScript flow policy.\n"
       "Usage: policy_server --model=policy.pt [--cache=host:port|embedded|none]");
-  spdlog::set_level(spdlog::level::from_str(absl::GetFlag(FLAGS_log_level)));
+  if (absl::Status s = actioncache::rpc::SetLogLevel(
+          absl::GetFlag(FLAGS_log_level));
+      !s.ok()) {
+    spdlog::critical("{}", s.ToString());
+    return 1;
+  }
   return Serve();
 }

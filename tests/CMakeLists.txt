@@ -69,3 +69,12 @@ if(AC_KUBECTL AND AC_DOCKER_COMPOSE AND ACTIONCACHE_BUILD_SERVICES)
                    --build_dir=${PROJECT_BINARY_DIR})
   set_tests_properties(deploy_flags_test PROPERTIES LABELS unit)
 endif()
+
+# docs/CONFIGURATION.md lists every flag of every binary with the default
+# and help its --helpfull gives (scripts/flag_docs.py --write regenerates).
+if(ACTIONCACHE_BUILD_SERVICES AND ACTIONCACHE_WITH_TORCH)
+  add_test(NAME configuration_doc_test
+           COMMAND ${AC_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/flag_docs.py
+                   --check --build_dir=${PROJECT_BINARY_DIR})
+  set_tests_properties(configuration_doc_test PROPERTIES LABELS unit)
+endif()

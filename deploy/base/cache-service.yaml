@@ -25,6 +25,7 @@ spec:
           command: ["cache_service"]
           args:
             - --listen=0.0.0.0:50052
+            - --health_listen=0.0.0.0:50053
             - --db_path=/var/lib/actioncache/cache.db
             - --metrics_listen=0.0.0.0:9462
             - --tls_cert=/etc/actioncache/tls/tls.crt
@@ -34,12 +35,15 @@ spec:
             - --admin_creates_namespaces=false
           ports:
             - {name: grpc, containerPort: 50052}
+            - {name: health, containerPort: 50053}
             - {name: metrics, containerPort: 9462}
+          # The kubelet's gRPC probes speak no TLS: they call the plaintext
+          # port that serves grpc.health.v1 alone (--health_listen).
           readinessProbe:
-            grpc: {port: 50052, service: actioncache.v1.CacheService}
+            grpc: {port: 50053, service: actioncache.v1.CacheService}
             periodSeconds: 5
           livenessProbe:
-            grpc: {port: 50052}
+            grpc: {port: 50053}
             initialDelaySeconds: 30
             periodSeconds: 10
           resources:

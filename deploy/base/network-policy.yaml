@@ -2,6 +2,8 @@
 # only; only policy servers and admins (actioncache.io/role=admin) reach
 # the cache. Prometheus (actioncache.io/role=monitoring) reaches the
 # metrics ports.
+# The health-only ports (50053, 50054) need no rule: the kubelet probes
+# from the pod's node, and traffic from the node is always allowed.
 apiVersion: networking.k8s.io/v1
 kind: NetworkPolicy
 metadata:

@@ -22,6 +22,7 @@ spec:
           command: ["policy_server"]
           args:
             - --listen=0.0.0.0:50051
+            - --health_listen=0.0.0.0:50054
             - --metrics_listen=0.0.0.0:9461
             - --model=/opt/actioncache/models/demo_policy.pt
             - --cache=cache-service:50052
@@ -37,12 +38,15 @@ spec:
             - --n_hit=1
           ports:
             - {name: grpc, containerPort: 50051}
+            - {name: health, containerPort: 50054}
             - {name: metrics, containerPort: 9461}
+          # TLS on 50051; the kubelet's gRPC probes use the plaintext
+          # health-only port (--health_listen).
           readinessProbe:
-            grpc: {port: 50051, service: actioncache.v1.PolicyService}
+            grpc: {port: 50054, service: actioncache.v1.PolicyService}
             periodSeconds: 5
           livenessProbe:
-            grpc: {port: 50051}
+            grpc: {port: 50054}
             initialDelaySeconds: 60
             periodSeconds: 10
           resources:

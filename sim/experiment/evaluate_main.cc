@@ -15,7 +15,7 @@
 #include "actioncache/experiment/reports.h"
 
 ABSL_FLAG(std::string, bin_dir, "build", "build tree with the service binaries");
-ABSL_FLAG(std::string, model, "", "TorchScript policy, keys from encoder outputs");
+ABSL_FLAG(std::string, model, "", "TorchScript policy, keys from encoder outputs (required)");
 ABSL_FLAG(std::string, inputs_model, "",
           "the same policy with keys from encoder inputs ('': skip that study)");
 ABSL_FLAG(std::string, out_dir, "reports", "where the reports are written");

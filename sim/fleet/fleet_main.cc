@@ -11,15 +11,16 @@
 #include "actioncache/common/program_flags.h"
 #include "actioncache/fleet/fleet.h"
 
-ABSL_FLAG(std::string, policy_target, "127.0.0.1:50051", "policy_server");
+ABSL_FLAG(std::string, policy_target, "127.0.0.1:50051", "policy_server host:port");
 ABSL_FLAG(int32_t, robots, 8, "concurrent robots K");
 ABSL_FLAG(int32_t, episodes, 24, "episodes in total");
-ABSL_FLAG(std::string, tasks, "press_button,pick_place,drawer", "tasks");
+ABSL_FLAG(std::string, tasks, "press_button,pick_place,drawer",
+          "comma-separated tasks, run round-robin");
 ABSL_FLAG(uint64_t, first_seed, 1000, "first layout seed");
 ABSL_FLAG(int32_t, execute_steps, 5, "steps of each chunk executed");
 ABSL_FLAG(bool, bypass_cache, false, "Predict without the cache");
 ABSL_FLAG(bool, read_only_cache, false, "look up but never stage");
-ABSL_FLAG(double, t_hit, 0, "T_hit override (0: server default)");
+ABSL_FLAG(double, t_hit, 0, "T_hit override (0: the namespace's default)");
 ABSL_FLAG(int32_t, n_hit, -1, "N_hit override (-1: server default)");
 ABSL_FLAG(uint64_t, noise_seed, 0, "base noise seed (0: fresh noise)");
 ABSL_FLAG(std::string, run_id, "",

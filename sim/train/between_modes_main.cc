@@ -18,7 +18,7 @@ ABSL_FLAG(uint64_t, first_seed, 200000, "first layout seed");
 ABSL_FLAG(int32_t, layouts, 30, "layouts");
 ABSL_FLAG(std::string, steps, "5,8", "steps along the modes' average (list)");
 ABSL_FLAG(int32_t, samples, 16, "chunks drawn per layout");
-ABSL_FLAG(double, leave, 0.015, "m toward a mode that counts as leaving");
+ABSL_FLAG(double, leave, 0.015, "metres toward a mode that count as leaving");
 ABSL_FLAG(int32_t, threads, 1, "LibTorch threads");
 
 int main(int argc, char** argv) {

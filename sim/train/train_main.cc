@@ -16,7 +16,7 @@
 ABSL_FLAG(std::string, out, "demo_policy.pt", "TorchScript file to write");
 ABSL_FLAG(std::string, tasks, "press_button,pick_place,drawer",
           "tasks to demonstrate");
-ABSL_FLAG(int32_t, layouts, 200, "training layouts per task (seeds from 0)");
+ABSL_FLAG(int32_t, layouts, 200, "training layouts per task (seeds from --first_seed)");
 ABSL_FLAG(uint64_t, first_seed, 0, "first layout seed");
 ABSL_FLAG(int32_t, every, 1, "keep one demo step in this many");
 ABSL_FLAG(double, perturb_probability, 0.04,

@@ -250,6 +250,18 @@ TEST_F(PolicyEngineTest, NHitZeroReturnsTheCachedFinalChunk) {
   EXPECT_EQ(hit->actions, miss->actions);
 }
 
+TEST_F(PolicyEngineTest, ADefaultNHitThatIsNoCachedLevelIsRefused) {
+  EngineOptions o;
+  o.cache_namespace = kNs;
+  o.key_dim = 32;
+  o.density = 0.25;
+  o.default_n_hit = 0;  // levels {1}
+  EXPECT_EQ(PolicyEngine::Create(o, &model_, cache_.get()).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  // Without a cache there are no levels to match.
+  EXPECT_TRUE(PolicyEngine::Create(o, &model_, nullptr).ok());
+}
+
 TEST_F(PolicyEngineTest, FewerStepsRunTheBaseNfeBaseline) {
   EngineOptions o;
   o.num_steps = 1;

@@ -81,6 +81,9 @@ absl::StatusOr<std::unique_ptr<ServerRunner>> ServerRunner::Start(
   }
   std::unique_ptr<ServerRunner> runner(
       new ServerRunner(options, std::move(server), port));
+  if (!options.health_listen.empty()) {
+    if (absl::Status s = runner->StartHealthPort(); !s.ok()) return s;
+  }
   runner->SetServing(false);
   if (!options.port_file.empty()) {
     absl::Status s = WritePortFile(options.port_file, port);
@@ -89,21 +92,46 @@ absl::StatusOr<std::unique_ptr<ServerRunner>> ServerRunner::Start(
   return runner;
 }
 
+// A server of its own with no service but the default health service.
+absl::Status ServerRunner::StartHealthPort() {
+  grpc::ServerBuilder builder;
+  builder.AddListeningPort(options_.health_listen,
+                           grpc::InsecureServerCredentials(), &health_port_);
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
+  builder.SetMaxReceiveMessageSize(4096);
+  health_server_ = builder.BuildAndStart();
+  if (!health_server_ || health_port_ == 0) {
+    return absl::UnavailableError(
+        absl::StrCat("cannot listen on ", options_.health_listen));
+  }
+  return absl::OkStatus();
+}
+
 void ServerRunner::SetServing(bool serving) {
-  grpc::HealthCheckServiceInterface* health = server_->GetHealthCheckService();
-  if (!health) return;
-  health->SetServingStatus(serving);
-  if (!options_.health_service.empty()) {
-    health->SetServingStatus(options_.health_service, serving);
+  for (grpc::Server* s : {server_.get(), health_server_.get()}) {
+    grpc::HealthCheckServiceInterface* health =
+        s ? s->GetHealthCheckService() : nullptr;
+    if (!health) continue;
+    health->SetServingStatus(serving);
+    if (!options_.health_service.empty()) {
+      health->SetServingStatus(options_.health_service, serving);
+    }
   }
 }
 
 void ServerRunner::Drain() {
   if (drained_) return;
   drained_ = true;
-  if (auto* health = server_->GetHealthCheckService()) health->Shutdown();
+  for (grpc::Server* s : {server_.get(), health_server_.get()}) {
+    if (s == nullptr) continue;
+    if (auto* health = s->GetHealthCheckService()) health->Shutdown();
+  }
   server_->Shutdown(absl::ToChronoTime(absl::Now() + options_.drain_grace));
   server_->Wait();
+  if (health_server_) {
+    health_server_->Shutdown(absl::ToChronoTime(absl::Now()));
+    health_server_->Wait();
+  }
 }
 
 void BlockShutdownSignals() {

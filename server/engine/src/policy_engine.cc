@@ -497,6 +497,14 @@ absl::StatusOr<std::unique_ptr<PolicyEngine>> PolicyEngine::Create(
           absl::StrCat("n_hit level ", n_hit, " outside [0, N]"));
     }
   }
+  const std::vector<int>& levels = options.n_hit_levels;
+  if (cache != nullptr && std::find(levels.begin(), levels.end(),
+                                    options.default_n_hit) == levels.end()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "default N_hit ", options.default_n_hit,
+        " is not one of the cached levels (", absl::StrJoin(levels, ","),
+        "): every Predict without n_hit would be refused"));
+  }
   std::string fp =
       KeySpaceFingerprint(KeySpace{info.model_name, "key_source", params,
                                    info.weights_digest});

@@ -42,6 +42,11 @@ struct ServerOptions {
   absl::Duration drain_grace = absl::Seconds(5);
   // Name reported by grpc.health.v1 besides "" (the whole server).
   std::string health_service;
+  // host:port of a second, plaintext port that serves grpc.health.v1 and
+  // nothing else, for probes that cannot speak TLS (the kubelet's gRPC
+  // probes, a container healthcheck); empty: none. It answers only the
+  // serving status, so it needs no credentials.
+  std::string health_listen;
   // TLS (Authenticator::ServerCredentials); null: plaintext.
   std::shared_ptr<grpc::ServerCredentials> credentials;
   // Per-RPC metrics into this registry (rpc_metrics.h); null: none. Not
@@ -57,6 +62,8 @@ class ServerRunner {
   ~ServerRunner();
 
   int port() const { return port_; }
+  // The health port's, or 0 without health_listen.
+  int health_port() const { return health_port_; }
   void SetServing(bool serving);
   // Health goes NOT_SERVING, in-flight calls finish (up to drain_grace),
   // the server stops. Idempotent.
@@ -65,10 +72,13 @@ class ServerRunner {
  private:
   ServerRunner(const ServerOptions& options, std::unique_ptr<grpc::Server> s,
                int port);
+  absl::Status StartHealthPort();
 
   const ServerOptions options_;
   std::unique_ptr<grpc::Server> server_;
   const int port_;
+  std::unique_ptr<grpc::Server> health_server_;  // null without health_listen
+  int health_port_ = 0;
   bool drained_ = false;
 };
 
