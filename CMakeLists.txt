@@ -16,10 +16,21 @@ option(ACTIONCACHE_BUILD_SERVICES "Build the gRPC services, client and CLI" ON)
 option(ACTIONCACHE_BUILD_TESTS "Build the tests" ON)
 option(ACTIONCACHE_BUILD_BENCH "Build the benchmarks" ON)
 option(ACTIONCACHE_WITH_TORCH "Build the LibTorch model backend" ON)
+option(ACTIONCACHE_BUILD_FUZZERS "Build the libFuzzer targets (clang)" OFF)
 
 add_compile_options(-Wall -Wextra)
 
-find_package(absl REQUIRED)
+# The TSan job builds Abseil from its Debian source (scripts/sanitize.sh):
+# Debian's libabsl is not instrumented, so TSan cannot see absl::Mutex
+# order threads and would report every guarded access as a race.
+set(ACTIONCACHE_ABSL_SOURCE "" CACHE PATH
+    "Build Abseil from this source tree instead of the installed one")
+if(ACTIONCACHE_ABSL_SOURCE)
+  set(ABSL_PROPAGATE_CXX_STD ON)
+  add_subdirectory(${ACTIONCACHE_ABSL_SOURCE} abseil EXCLUDE_FROM_ALL)
+else()
+  find_package(absl REQUIRED)
+endif()
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
@@ -68,4 +79,7 @@ if(ACTIONCACHE_BUILD_TESTS)
 endif()
 if(ACTIONCACHE_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(ACTIONCACHE_BUILD_FUZZERS AND ACTIONCACHE_BUILD_SERVICES)
+  add_subdirectory(fuzz)
 endif()

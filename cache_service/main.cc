@@ -191,9 +191,8 @@ int Serve() {
   std::thread maintenance(Maintain, cache->get(), &stop);
   const int sig = actioncache::rpc::WaitForShutdownSignal();
   spdlog::info("signal {}: draining", sig);
-  (*runner)->Drain();
+  (*runner)->Drain([&service] { service.StartDraining(); });
   spdlog::info("drained");
-  service.StartDraining();
   stop.Notify();
   maintenance.join();
   if (absl::Status s = (*cache)->Checkpoint(); !s.ok()) {

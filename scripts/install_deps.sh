@@ -1,7 +1,27 @@
 #!/usr/bin/env bash
-# Installs every Debian package the build, tests and demo need.
-# Idempotent and non-interactive; run as root (or through sudo).
+# Installs every Debian package the build, tests, sanitizer and fuzz jobs
+# and the demo need. Idempotent and non-interactive; run as root (or
+# through sudo).
+#   scripts/install_deps.sh            the packages
+#   scripts/install_deps.sh --sources  also Debian's source index (deb-src
+#                                      of bookworm main), for the TSan job's
+#                                      `apt-get source abseil`
 set -euo pipefail
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO=sudo
+export DEBIAN_FRONTEND=noninteractive
+
+if [ "${1:-}" = "--sources" ]; then
+  list=/etc/apt/sources.list.d/actioncache-src.sources
+  if [ ! -f "$list" ]; then
+    printf '%s\n' "Types: deb-src" "URIs: http://deb.debian.org/debian" \
+      "Suites: bookworm" "Components: main" \
+      "Signed-By: /usr/share/keyrings/debian-archive-keyring.gpg" |
+      $SUDO tee "$list" >/dev/null
+    $SUDO apt-get update -q
+  fi
+  exit 0
+fi
 
 PACKAGES=(
   build-essential cmake ninja-build pkg-config git ca-certificates
@@ -13,6 +33,7 @@ PACKAGES=(
   libsentencepiece-dev sentencepiece python3-sentencepiece
   python3 python3-grpcio python3-protobuf python3-numpy python3-pil python3-pytest
   docker-compose prometheus
+  clang-14 libclang-rt-14-dev llvm-14
 )
 
 # kubectl renders deploy/ offline; a kubectl from elsewhere will do.
@@ -26,8 +47,5 @@ if [ ${#missing[@]} -eq 0 ]; then
   echo "install_deps: all packages present"
   exit 0
 fi
-SUDO=""
-[ "$(id -u)" -eq 0 ] || SUDO=sudo
-export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update -q
 $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"

@@ -257,8 +257,7 @@ int Serve() {
   std::thread maintenance(Maintain, cache->local.get(), &stop);
   const int sig = actioncache::rpc::WaitForShutdownSignal();
   spdlog::info("signal {}: draining", sig);
-  (*runner)->Drain();
-  service.StartDraining();
+  (*runner)->Drain([&service] { service.StartDraining(); });
   stop.Notify();
   maintenance.join();
   (*eng)->FlushStaging();

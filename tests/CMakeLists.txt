@@ -63,7 +63,8 @@ endif()
 # Every flag the Kubernetes overlays (kubectl kustomize, offline) and the
 # compose file pass to a binary exists in its --helpfull.
 find_program(AC_KUBECTL kubectl)
-if(AC_KUBECTL AND AC_DOCKER_COMPOSE AND ACTIONCACHE_BUILD_SERVICES)
+if(AC_KUBECTL AND AC_DOCKER_COMPOSE AND ACTIONCACHE_BUILD_SERVICES AND
+   ACTIONCACHE_WITH_TORCH)
   add_test(NAME deploy_flags_test
            COMMAND ${AC_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/check_flags.py
                    --build_dir=${PROJECT_BINARY_DIR})

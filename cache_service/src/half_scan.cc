@@ -6,7 +6,9 @@
 
 // GCC 12's AVX-512 headers trip -Wmaybe-uninitialized inside intrinsics
 // (a known false positive).
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 
 namespace actioncache::cache {
 namespace {
@@ -94,7 +96,7 @@ ScoreFn PickScoreFn() {
   __builtin_cpu_init();
   if (__builtin_cpu_supports("avx512f")) return Score512;
   if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
-      __builtin_cpu_supports("f16c")) {
+      CpuHasF16c()) {
     return Score256;
   }
   return nullptr;

@@ -12,10 +12,19 @@
 #ifndef ACTIONCACHE_CACHE_SRC_HALF_SCAN_H_
 #define ACTIONCACHE_CACHE_SRC_HALF_SCAN_H_
 
+#include <cpuid.h>
+
 #include <cstddef>
 #include <cstdint>
 
 namespace actioncache::cache {
+
+// Whether the CPU converts fp16 (CPUID leaf 1, ECX bit 29); Clang 14's
+// __builtin_cpu_supports knows no "f16c".
+inline bool CpuHasF16c() {
+  unsigned eax = 0, ebx = 0, ecx = 0, edx = 0;
+  return __get_cpuid(1, &eax, &ebx, &ecx, &edx) && (ecx & bit_F16C) != 0;
+}
 
 // True when the CPU converts fp16 in hardware (AVX-512F, or AVX2 + F16C).
 bool HalfScanSupported();

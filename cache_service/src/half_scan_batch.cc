@@ -16,7 +16,9 @@
 
 // GCC 12's AVX-512 headers trip -Wmaybe-uninitialized inside intrinsics
 // (a known false positive).
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 
 namespace actioncache::cache {
 namespace {
@@ -153,7 +155,7 @@ BatchFn PickBatchFn() {
   __builtin_cpu_init();
   if (__builtin_cpu_supports("avx512f")) return Batch512;
   if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
-      __builtin_cpu_supports("f16c")) {
+      CpuHasF16c()) {
     return Batch256;
   }
   return nullptr;

@@ -15,7 +15,9 @@
 
 // GCC 12's avx512fintrin.h trips -Wmaybe-uninitialized inside the masked
 // load intrinsic itself (a known false positive).
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 
 #include <algorithm>
 

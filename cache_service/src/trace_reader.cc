@@ -41,7 +41,7 @@ struct Cursor {
     const uint32_t n = Get<uint32_t>();
     if (n > static_cast<size_t>(end - p) / sizeof(float)) ok = false;
     std::vector<float> key(ok ? n : 0);
-    if (Take(key.size() * sizeof(float))) {
+    if (Take(key.size() * sizeof(float)) && !key.empty()) {
       std::memcpy(key.data(), p - key.size() * sizeof(float),
                   key.size() * sizeof(float));
     }

@@ -26,3 +26,14 @@ def free_port():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+def wait_until_answering(client, limit_s=10.0):
+    """Until a policy_server's GetPolicyInfo answers (its model is loaded)."""
+    from actioncache.client import ActionCacheError
+    for _ in range(int(limit_s / 0.1)):
+        try:
+            return client.policy_info()
+        except ActionCacheError:
+            time.sleep(0.1)
+    raise RuntimeError("the policy server never answered")

@@ -2,13 +2,12 @@
 cache_service and a policy_server serving the Python test policy
 (tests/models/make_python_policy.py). Needs AC_BUILD_DIR (ctest sets it)."""
 import os
-import time
 
 import numpy as np
 import pytest
 
 from actioncache.client import ActionCacheError, PolicyClient
-from local_services import start, wait_for_port
+from local_services import start, wait_for_port, wait_until_answering
 
 BUILD = os.environ.get("AC_BUILD_DIR", "")
 pytestmark = pytest.mark.skipif(not BUILD, reason="AC_BUILD_DIR not set")
@@ -33,12 +32,7 @@ def target(tmp_path_factory):
         procs.append(policy)
         address = f"127.0.0.1:{wait_for_port(d / 'policy.port', policy)}"
         client = PolicyClient(address)
-        for _ in range(100):  # until it answers, at most 10 s
-            try:
-                client.policy_info()
-                break
-            except ActionCacheError:
-                time.sleep(0.1)
+        wait_until_answering(client)
         yield address
     finally:
         for p in procs:

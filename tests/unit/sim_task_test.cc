@@ -162,7 +162,8 @@ TEST(PressButtonTest, PressingAnotherButtonFails) {
   const std::string target = task->instruction();
   // Find a button that is not the target and press it from above.
   for (int i = 0; i < 3; ++i) {
-    const Body& b = task->scene().bodies[i];
+    // A copy: Reset rebuilds the scene's bodies.
+    const Body b = task->scene().bodies[i];
     if (target.find(b.name) != std::string::npos) continue;
     task->Reset(3);
     auto plan = PlanThrough(task->scene().joints,

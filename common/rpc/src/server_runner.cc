@@ -4,6 +4,7 @@
 #include <grpcpp/health_check_service_interface.h>
 #include <signal.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 
@@ -119,14 +120,20 @@ void ServerRunner::SetServing(bool serving) {
   }
 }
 
-void ServerRunner::Drain() {
+void ServerRunner::Drain(const std::function<void()>& stop_new_calls) {
   if (drained_) return;
   drained_ = true;
+  const absl::Time deadline = absl::Now() + options_.drain_grace;
+  SetServing(false);
+  if (stop_new_calls) {
+    stop_new_calls();
+    absl::SleepFor(std::min(options_.lame_duck, options_.drain_grace));
+  }
   for (grpc::Server* s : {server_.get(), health_server_.get()}) {
     if (s == nullptr) continue;
     if (auto* health = s->GetHealthCheckService()) health->Shutdown();
   }
-  server_->Shutdown(absl::ToChronoTime(absl::Now() + options_.drain_grace));
+  server_->Shutdown(absl::ToChronoTime(deadline));
   server_->Wait();
   if (health_server_) {
     health_server_->Shutdown(absl::ToChronoTime(absl::Now()));

@@ -40,7 +40,10 @@ absl::StatusOr<int64_t> CheckTensor(absl::string_view field,
     }
     n *= dim;
   }
-  if (t.data().size() != static_cast<size_t>(n) * elem) {
+  // Compared by division: n * elem can wrap around (shape [2^62] of
+  // float32 would "need" 0 bytes).
+  if (t.data().size() % elem != 0 ||
+      static_cast<uint64_t>(n) != t.data().size() / elem) {
     return absl::InvalidArgumentError(absl::StrCat(
         field, ": shape [", absl::StrJoin(t.shape(), ", "), "] needs ",
         static_cast<size_t>(n) * elem, " bytes, data has ", t.data().size()));

@@ -7,7 +7,7 @@
 //   ASSIGN_OR_RETURN(auto runner, ServerRunner::Start(options, {&service}));
 //   ... recover state ...; runner->SetServing(true);
 //   WaitForShutdownSignal();
-//   runner->Drain();                        // NOT_SERVING, finish, stop
+//   runner->Drain([&] { service.StartDraining(); });  // see Drain
 //
 // Thread-safety: SetServing may be called from any thread; Drain once.
 #ifndef ACTIONCACHE_RPC_SERVER_RUNNER_H_
@@ -15,6 +15,7 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -40,6 +41,12 @@ struct ServerOptions {
   // In-flight calls get this long to finish on shutdown before they are
   // cancelled.
   absl::Duration drain_grace = absl::Seconds(5);
+  // The first part of the drain (at most drain_grace) in which the server
+  // still accepts connections but answers new calls UNAVAILABLE (through
+  // the services' own stop hook), so clients move to another replica with
+  // a status they retry, before gRPC's shutdown, which cancels the calls
+  // that reach it while it starts.
+  absl::Duration lame_duck = absl::Milliseconds(250);
   // Name reported by grpc.health.v1 besides "" (the whole server).
   std::string health_service;
   // host:port of a second, plaintext port that serves grpc.health.v1 and
@@ -65,9 +72,11 @@ class ServerRunner {
   // The health port's, or 0 without health_listen.
   int health_port() const { return health_port_; }
   void SetServing(bool serving);
-  // Health goes NOT_SERVING, in-flight calls finish (up to drain_grace),
-  // the server stops. Idempotent.
-  void Drain();
+  // Health goes NOT_SERVING and `stop_new_calls` runs (the services then
+  // answer new calls UNAVAILABLE); after the lame duck, gRPC shuts down:
+  // in-flight calls finish, all within drain_grace, and the server stops.
+  // Idempotent.
+  void Drain(const std::function<void()>& stop_new_calls = nullptr);
 
  private:
   ServerRunner(const ServerOptions& options, std::unique_ptr<grpc::Server> s,
