@@ -17,6 +17,10 @@ option(ACTIONCACHE_BUILD_TESTS "Build the tests" ON)
 option(ACTIONCACHE_BUILD_BENCH "Build the benchmarks" ON)
 option(ACTIONCACHE_WITH_TORCH "Build the LibTorch model backend" ON)
 option(ACTIONCACHE_BUILD_FUZZERS "Build the libFuzzer targets (clang)" OFF)
+# The store's crash points (cache_service/src/crash_points.h): on in
+# builds with tests, where the crash tests need them; off in the images.
+option(ACTIONCACHE_CRASH_POINTS "Compile the store's crash points"
+       ${ACTIONCACHE_BUILD_TESTS})
 
 add_compile_options(-Wall -Wextra)
 

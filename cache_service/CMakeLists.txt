@@ -16,6 +16,7 @@ add_library(ac_cache
   src/sqlite_provenance.cc
   src/sqlite_store.cc
   src/observed_store.cc
+  src/crash_points.cc
   src/checkpoint_codec.cc
   src/namespace_state.cc
   src/namespace_episodes.cc
@@ -25,6 +26,9 @@ add_library(ac_cache
   src/trace_writer.cc
   src/trace_reader.cc
   src/tracing_cache.cc)
+if(ACTIONCACHE_CRASH_POINTS)
+  target_compile_definitions(ac_cache PRIVATE ACTIONCACHE_CRASH_POINTS)
+endif()
 target_include_directories(ac_cache
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -12,8 +12,10 @@ COPY scripts/install_deps.sh scripts/
 RUN scripts/install_deps.sh && rm -rf /var/lib/apt/lists/*
 COPY . .
 # The tokenizer plugin's path is compiled in: build where the runtime
-# stages keep it.
-RUN BUILD_DIR=/opt/actioncache/build JOBS=${JOBS:-4} scripts/build.sh \
+# stages keep it. No tests, so no crash points in the binaries.
+RUN BUILD_DIR=/opt/actioncache/build JOBS=${JOBS:-4} \
+    CMAKE_FLAGS="-DACTIONCACHE_BUILD_TESTS=OFF -DACTIONCACHE_BUILD_BENCH=OFF" \
+    scripts/build.sh \
       cache_service policy_server actioncache_cli fleet ac_spm_shim
 
 FROM debian:bookworm-slim AS runtime

@@ -196,4 +196,16 @@ absl::Status EnsureSchema(Db& db) {
   return tx.Finish(CreateOrCheckSchema(db));
 }
 
+absl::Status CheckIntegrity(Db& db, const std::string& path) {
+  // quick_check walks every page and b-tree (not the index contents):
+  // O(file size), once at start-up, before recovery reads the entries.
+  absl::StatusOr<std::string> verdict = db.QueryText("PRAGMA quick_check");
+  if (verdict.ok() && *verdict == "ok") return absl::OkStatus();
+  return absl::DataLossError(absl::StrCat(
+      "store file ", path, " is corrupted (",
+      verdict.ok() ? *verdict : verdict.status().ToString(),
+      "); nothing was served from it. Restore it from a backup, or move it "
+      "aside to start with an empty cache"));
+}
+
 }  // namespace actioncache::cache::sqlite

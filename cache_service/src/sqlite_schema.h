@@ -13,6 +13,8 @@
 #ifndef ACTIONCACHE_CACHE_SRC_SQLITE_SCHEMA_H_
 #define ACTIONCACHE_CACHE_SRC_SQLITE_SCHEMA_H_
 
+#include <string>
+
 #include "absl/status/status.h"
 #include "actioncache/cache/store.h"
 #include "sqlite_db.h"
@@ -28,6 +30,12 @@ absl::Status ConfigureConnection(Db& db, const SqliteStoreOptions& options);
 // one: FAILED_PRECONDITION for another version or for a database that is
 // not a store's.
 absl::Status EnsureSchema(Db& db);
+
+// DATA_LOSS, naming the file and what to do, unless SQLite's quick_check
+// finds every page and b-tree intact (a file that is no database at all
+// fails it too). Flipped bytes inside a row's payload pass it: SQLite
+// keeps no page checksums.
+absl::Status CheckIntegrity(Db& db, const std::string& path);
 
 }  // namespace actioncache::cache::sqlite
 

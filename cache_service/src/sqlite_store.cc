@@ -19,6 +19,7 @@
 #include "actioncache/cache/store.h"
 #include "actioncache/cache/types.h"
 #include "actioncache/common/status_macros.h"
+#include "crash_points.h"
 #include "sqlite_codec.h"
 #include "sqlite_db.h"
 #include "sqlite_schema.h"
@@ -199,8 +200,13 @@ absl::Status SqliteStore::ApplyCommit(const std::string& ns,
   }
   RETURN_IF_ERROR(sqlite::CheckEntryIds(added));
   absl::MutexLock lock(&mu_);
+  AC_CRASH_POINT("commit.before_write");
   ASSIGN_OR_RETURN(Transaction tx, BeginWrite());
-  return tx.Finish(ApplyCommitLocked(ns, outcome, added, evicted));
+  absl::Status written = ApplyCommitLocked(ns, outcome, added, evicted);
+  if (written.ok()) AC_CRASH_POINT("commit.before_sync");
+  RETURN_IF_ERROR(tx.Finish(std::move(written)));
+  AC_CRASH_POINT("commit.after_sync");
+  return absl::OkStatus();
 }
 
 absl::Status SqliteStore::RecordOutcomeLocked(const std::string& ns,
@@ -221,7 +227,11 @@ absl::Status SqliteStore::RecordOutcome(const std::string& ns,
   }
   absl::MutexLock lock(&mu_);
   ASSIGN_OR_RETURN(Transaction tx, BeginWrite());
-  return tx.Finish(RecordOutcomeLocked(ns, outcome));
+  absl::Status written = RecordOutcomeLocked(ns, outcome);
+  if (written.ok()) AC_CRASH_POINT("outcome.before_sync");
+  RETURN_IF_ERROR(tx.Finish(std::move(written)));
+  AC_CRASH_POINT("outcome.after_sync");
+  return absl::OkStatus();
 }
 
 absl::Status SqliteStore::EvictEntriesLocked(const std::string& ns,
@@ -236,7 +246,9 @@ absl::Status SqliteStore::EvictEntries(const std::string& ns,
                                        const std::vector<EntryId>& ids) {
   absl::MutexLock lock(&mu_);
   ASSIGN_OR_RETURN(Transaction tx, BeginWrite());
-  return tx.Finish(EvictEntriesLocked(ns, ids));
+  absl::Status written = EvictEntriesLocked(ns, ids);
+  if (written.ok()) AC_CRASH_POINT("evict.before_sync");
+  return tx.Finish(std::move(written));
 }
 
 // ---- Provenance and purges ------------------------------------------------
@@ -261,6 +273,7 @@ absl::StatusOr<std::vector<EntryId>> SqliteStore::PurgeEntries(
   absl::MutexLock lock(&mu_);
   ASSIGN_OR_RETURN(Transaction tx, BeginWrite());
   absl::StatusOr<std::vector<EntryId>> ids = PurgeEntriesLocked(ns, filter);
+  if (ids.ok()) AC_CRASH_POINT("purge.before_sync");
   RETURN_IF_ERROR(tx.Finish(ids.status()));
   return ids;
 }
@@ -327,7 +340,9 @@ absl::Status SqliteStore::SaveCheckpoint(const std::string& ns,
                                          const std::string& blob) {
   absl::MutexLock lock(&mu_);
   ASSIGN_OR_RETURN(Transaction tx, BeginWrite());
-  return tx.Finish(SaveCheckpointLocked(ns, blob));
+  absl::Status written = SaveCheckpointLocked(ns, blob);
+  if (written.ok()) AC_CRASH_POINT("checkpoint.before_sync");
+  return tx.Finish(std::move(written));
 }
 
 absl::StatusOr<std::string> SqliteStore::LoadCheckpointLocked(
@@ -350,6 +365,7 @@ absl::StatusOr<std::unique_ptr<Store>> OpenSqliteStore(
     const SqliteStoreOptions& options) {
   ASSIGN_OR_RETURN(std::unique_ptr<sqlite::Db> db,
                    sqlite::Db::Open(options.path));
+  RETURN_IF_ERROR(sqlite::CheckIntegrity(*db, options.path));
   RETURN_IF_ERROR(sqlite::ConfigureConnection(*db, options));
   RETURN_IF_ERROR(sqlite::EnsureSchema(*db));
   return std::unique_ptr<Store>(std::make_unique<SqliteStore>(std::move(db)));

@@ -11,9 +11,12 @@
 #include <signal.h>
 
 #include <atomic>
+#include <chrono>
+#include <cstdlib>
 #include <map>
 #include <thread>
 
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/synchronization/mutex.h"
 #include "actioncache/common/splitmix64.h"
@@ -179,6 +182,85 @@ TEST(CacheServiceCrashTest, KillNineLosesNoAcknowledgedCommit) {
               last.committed, kRounds, last.lost, last.unexpected,
               last.partial, last.in_flight_landed);
 }
+
+// The store's crash points (cache_service/src/crash_points.h): in each
+// round the service kills itself at the named point on its N-th pass,
+// while writers commit and abort; after each restart the set checker
+// runs. A point that is never reached fails the test.
+class CrashPointTest : public ::testing::TestWithParam<const char*> {};
+
+void CreateCrashNamespace(cache::Cache& cache) {
+  cache::NamespaceConfig config;
+  config.key_space_fingerprint = kFp;
+  config.key_dim = kDim;
+  config.value_shape = {4};
+  config.capacity = 1'000'000;
+  ASSERT_TRUE(cache.CreateNamespace(kNs, config).ok());
+}
+
+TEST_P(CrashPointTest, NoAcknowledgedCommitLostNoEpisodeInPart) {
+  const std::string point = GetParam();
+  const std::string dir = MakeTempDir("cache_crash_point_");
+  CacheServiceProcess service(dir, {"--checkpoint_interval_s=1"});
+  History history;
+  constexpr int kPointRounds = 3;
+  for (int round = 0; round < kPointRounds; ++round) {
+    // Checkpoints come once a second, commits and aborts many times.
+    const int pass = absl::StartsWith(point, "checkpoint") ? 1 + round
+                                                           : 3 + 5 * round;
+    const std::string armed = absl::StrCat(point, ":", pass);
+    setenv("ACTIONCACHE_CRASH_AT", armed.c_str(), 1);  // inherited at start
+    const absl::Status started = service.Start();
+    unsetenv("ACTIONCACHE_CRASH_AT");
+    ASSERT_TRUE(started.ok()) << armed << ": " << started;
+    std::unique_ptr<cache::Cache> cache = service.Client();
+    CreateCrashNamespace(*cache);
+    const Check before = Verify(*cache, history);
+    EXPECT_EQ(before.lost + before.unexpected + before.partial, 0) << armed;
+    std::atomic<bool> stop{false};
+    std::atomic<int> finished{0};
+    std::vector<std::thread> writers;
+    for (int w = 0; w < kWriters; ++w) {
+      writers.emplace_back([&, w] {
+        std::unique_ptr<cache::Cache> c = service.Client();
+        Writer(*c, round, w, history, stop);
+        ++finished;
+      });
+    }
+    // Writers return when the service dies under them; 15 s at most.
+    for (int i = 0; i < 1500 && finished.load() < kWriters; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    const bool crashed = finished.load() == kWriters;
+    stop = true;
+    for (auto& t : writers) t.join();
+    auto code = service.Stop(SIGKILL);
+    ASSERT_TRUE(code.ok());
+    EXPECT_TRUE(crashed) << armed << " was never reached";
+  }
+  ASSERT_TRUE(service.Start().ok());
+  std::unique_ptr<cache::Cache> cache = service.Client();
+  const Check last = Verify(*cache, history);
+  EXPECT_EQ(last.lost, 0) << point;
+  EXPECT_EQ(last.unexpected, 0) << point;
+  EXPECT_EQ(last.partial, 0) << point;
+  EXPECT_GT(last.committed, 0) << point;
+  std::printf("crash point %s: %d acknowledged commits over %d crashes, "
+              "lost %d, unexpected %d, partial %d, in-flight landed %d\n",
+              point.c_str(), last.committed, kPointRounds, last.lost,
+              last.unexpected, last.partial, last.in_flight_landed);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Store, CrashPointTest,
+    ::testing::Values("commit.before_write", "commit.before_sync",
+                      "commit.after_sync", "outcome.before_sync",
+                      "outcome.after_sync", "checkpoint.before_sync"),
+    [](const auto& info) {
+      std::string name = info.param;
+      for (char& c : name) c = c == '.' ? '_' : c;
+      return name;
+    });
 
 }  // namespace
 }  // namespace actioncache::testing
