@@ -37,3 +37,23 @@ def wait_until_answering(client, limit_s=10.0):
         except ActionCacheError:
             time.sleep(0.1)
     raise RuntimeError("the policy server never answered")
+
+
+def start_cache_service(build, d, *flags, name="cache"):
+    """cache_service on a free loopback port with its SQLite file in `d`;
+    returns (process, port)."""
+    proc = start([f"{build}/cache_service/cache_service", "--listen=127.0.0.1:0",
+                  f"--port_file={d}/{name}.port", f"--db_path={d}/{name}.db",
+                  *flags], f"{d}/{name}.log")
+    return proc, wait_for_port(f"{d}/{name}.port", proc)
+
+
+def start_policy_server(build, d, *flags, name="policy"):
+    """policy_server serving the Python test policy (tests/models) with a
+    small key (d = 32, p = 0.25) on a free loopback port; `flags` add to
+    or override those. Returns (process, "127.0.0.1:PORT")."""
+    proc = start([f"{build}/server/policy_server",
+                  f"--model={build}/tests/models/python_policy.pt",
+                  "--key_dim=32", "--density=0.25", "--listen=127.0.0.1:0",
+                  f"--port_file={d}/{name}.port", *flags], f"{d}/{name}.log")
+    return proc, f"127.0.0.1:{wait_for_port(f'{d}/{name}.port', proc)}"

@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 from actioncache.client import ActionCacheError, PolicyClient
-from local_services import free_port, start, wait_for_port, wait_until_answering
+from local_services import (free_port, start_cache_service, start_policy_server,
+                            wait_until_answering)
 
 BUILD = os.environ.get("AC_BUILD_DIR", "")
 pytestmark = pytest.mark.skipif(not BUILD, reason="AC_BUILD_DIR not set")
@@ -32,26 +33,18 @@ def stack(tmp_path_factory):
     (d / "server.token").write_text(SERVER_TOKEN + "\n")
     ports = {"cache_metrics": free_port(), "policy_metrics": free_port(),
              "health": free_port()}
-    cache = start([f"{BUILD}/cache_service/cache_service", "--listen=127.0.0.1:0",
-                   f"--port_file={d}/cache.port", f"--db_path={d}/c.db",
-                   f"--token_file={tokens}",
-                   f"--metrics_listen=127.0.0.1:{ports['cache_metrics']}"],
-                  d / "cache.log")
+    cache, cache_port = start_cache_service(
+        BUILD, d, f"--token_file={tokens}",
+        f"--metrics_listen=127.0.0.1:{ports['cache_metrics']}")
     procs = [cache]
     try:
-        cache_port = wait_for_port(d / "cache.port", cache)
-        policy = start([f"{BUILD}/server/policy_server",
-                        f"--model={BUILD}/tests/models/python_policy.pt",
-                        f"--cache=127.0.0.1:{cache_port}", "--cache_namespace=attacks",
-                        f"--cache_bearer_token_file={d}/server.token",
-                        f"--token_file={tokens}", "--key_dim=32", "--density=0.25",
-                        "--max_queue=64", "--max_queue_delay_us=0",
-                        f"--metrics_listen=127.0.0.1:{ports['policy_metrics']}",
-                        f"--health_listen=127.0.0.1:{ports['health']}",
-                        "--listen=127.0.0.1:0", f"--port_file={d}/policy.port"],
-                       d / "policy.log")
+        policy, target = start_policy_server(
+            BUILD, d, f"--cache=127.0.0.1:{cache_port}", "--cache_namespace=attacks",
+            f"--cache_bearer_token_file={d}/server.token", f"--token_file={tokens}",
+            "--max_queue=64", "--max_queue_delay_us=0",
+            f"--metrics_listen=127.0.0.1:{ports['policy_metrics']}",
+            f"--health_listen=127.0.0.1:{ports['health']}")
         procs.append(policy)
-        target = f"127.0.0.1:{wait_for_port(d / 'policy.port', policy)}"
         client = PolicyClient(target, token=ROBOT_TOKEN)
         wait_until_answering(client)
         yield target, ports, procs, d

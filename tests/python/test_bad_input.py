@@ -14,7 +14,8 @@ import pytest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bad_input_cases as table  # noqa: E402
-from local_services import free_port, start, wait_for_port  # noqa: E402
+from local_services import (free_port, start_cache_service,  # noqa: E402
+                            start_policy_server)
 
 BUILD = os.environ.get("AC_BUILD_DIR", "")
 pytestmark = pytest.mark.skipif(not BUILD, reason="AC_BUILD_DIR not set")
@@ -27,25 +28,19 @@ class Services:
                                     tensor_pb2)
         self.ctx = table.Ctx(cache_service_pb2, policy_service_pb2, tensor_pb2)
         self.metrics = {"cache": free_port(), "policy": free_port()}
-        self.procs = []
-        self.procs.append(start(
-            [f"{BUILD}/cache_service/cache_service", "--listen=127.0.0.1:0",
-             f"--port_file={d}/cache.port", f"--db_path={d}/cache.db",
-             f"--metrics_listen=127.0.0.1:{self.metrics['cache']}"], d / "cache.log"))
-        cache_port = wait_for_port(d / "cache.port", self.procs[0])
-        self.procs.append(start(
-            [f"{BUILD}/server/policy_server",
-             f"--model={BUILD}/tests/models/python_policy.pt",
-             f"--cache=127.0.0.1:{cache_port}", "--cache_namespace=bad-input",
-             "--key_dim=32", "--density=0.25", "--max_queue_delay_us=0",
-             "--listen=127.0.0.1:0", f"--port_file={d}/policy.port",
-             f"--metrics_listen=127.0.0.1:{self.metrics['policy']}"], d / "policy.log"))
-        policy_port = wait_for_port(d / "policy.port", self.procs[1])
+        cache, cache_port = start_cache_service(
+            BUILD, d, f"--metrics_listen=127.0.0.1:{self.metrics['cache']}")
+        self.procs = [cache]
+        policy, policy_target = start_policy_server(
+            BUILD, d, f"--cache=127.0.0.1:{cache_port}", "--cache_namespace=bad-input",
+            "--max_queue_delay_us=0",
+            f"--metrics_listen=127.0.0.1:{self.metrics['policy']}")
+        self.procs.append(policy)
         opts = [("grpc.max_send_message_length", 64 << 20)]
         self.cache = cache_service_pb2_grpc.CacheServiceStub(
             grpc.insecure_channel(f"127.0.0.1:{cache_port}", options=opts))
         self.policy = policy_service_pb2_grpc.PolicyServiceStub(
-            grpc.insecure_channel(f"127.0.0.1:{policy_port}", options=opts))
+            grpc.insecure_channel(policy_target, options=opts))
         self._wait_until_serving()
         self._set_up_state()
 

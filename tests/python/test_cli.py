@@ -6,7 +6,7 @@ import subprocess
 
 import pytest
 
-from local_services import free_port, start, wait_for_port
+from local_services import free_port, start_cache_service
 
 BUILD = os.environ.get("AC_BUILD_DIR", "")
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -16,11 +16,9 @@ pytestmark = pytest.mark.skipif(not BUILD, reason="AC_BUILD_DIR not set")
 @pytest.fixture(scope="module")
 def cli(tmp_path_factory):
     d = tmp_path_factory.mktemp("cli")
-    cache = start([f"{BUILD}/cache_service/cache_service", "--listen=127.0.0.1:0",
-                   f"--port_file={d}/cache.port", f"--db_path={d}/cache.db"],
-                  d / "cache.log")
+    cache, port = start_cache_service(BUILD, d)
     try:
-        target = f"--target=127.0.0.1:{wait_for_port(d / 'cache.port', cache)}"
+        target = f"--target=127.0.0.1:{port}"
 
         def run(*args):
             out = subprocess.run([f"{BUILD}/client/actioncache_cli", target, *args],
@@ -67,12 +65,10 @@ def test_the_health_port_answers_without_tls_and_serves_nothing_else(tmp_path):
     subprocess.run([os.path.join(ROOT, "scripts", "make_dev_certs.sh"), str(certs)],
                    check=True, capture_output=True)
     health = free_port()
-    cache = start([f"{BUILD}/cache_service/cache_service", "--listen=127.0.0.1:0",
-                   f"--port_file={tmp_path}/cache.port", f"--db_path={tmp_path}/c.db",
-                   f"--tls_cert={certs}/server.pem", f"--tls_key={certs}/server.key",
-                   f"--health_listen=127.0.0.1:{health}"], tmp_path / "cache.log")
+    cache, port = start_cache_service(
+        BUILD, tmp_path, f"--tls_cert={certs}/server.pem",
+        f"--tls_key={certs}/server.key", f"--health_listen=127.0.0.1:{health}")
     try:
-        port = wait_for_port(tmp_path / "cache.port", cache)
 
         def cli(target, *args):
             return subprocess.run(

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from actioncache.client import ActionCacheError, PolicyClient
-from local_services import start, wait_for_port, wait_until_answering
+from local_services import (start_cache_service, start_policy_server,
+                            wait_until_answering)
 
 BUILD = os.environ.get("AC_BUILD_DIR", "")
 pytestmark = pytest.mark.skipif(not BUILD, reason="AC_BUILD_DIR not set")
@@ -16,21 +17,14 @@ pytestmark = pytest.mark.skipif(not BUILD, reason="AC_BUILD_DIR not set")
 @pytest.fixture(scope="module")
 def target(tmp_path_factory):
     d = tmp_path_factory.mktemp("services")
-    cache = start([f"{BUILD}/cache_service/cache_service", "--listen=127.0.0.1:0",
-                    f"--port_file={d}/cache.port", f"--db_path={d}/cache.db"],
-                   d / "cache.log")
+    cache, cache_port = start_cache_service(BUILD, d)
     procs = [cache]
     try:
-        cache_port = wait_for_port(d / "cache.port", cache)
-        policy = start([f"{BUILD}/server/policy_server",
-                         f"--model={BUILD}/tests/models/python_policy.pt",
-                         f"--cache=127.0.0.1:{cache_port}",
-                         "--cache_namespace=python-client", "--key_dim=32",
-                         "--density=0.25", "--t_hit=0.9999",
-                         "--max_queue_delay_us=0", "--listen=127.0.0.1:0",
-                         f"--port_file={d}/policy.port"], d / "policy.log")
+        policy, address = start_policy_server(
+            BUILD, d, f"--cache=127.0.0.1:{cache_port}",
+            "--cache_namespace=python-client", "--t_hit=0.9999",
+            "--max_queue_delay_us=0")
         procs.append(policy)
-        address = f"127.0.0.1:{wait_for_port(d / 'policy.port', policy)}"
         client = PolicyClient(address)
         wait_until_answering(client)
         yield address

@@ -20,7 +20,8 @@ import numpy as np
 import pytest
 
 from actioncache.client import ActionCacheError, PolicyClient
-from local_services import free_port, start, wait_for_port, wait_until_answering
+from local_services import (free_port, start, start_policy_server,
+                            wait_until_answering)
 
 BUILD = os.environ.get("AC_BUILD_DIR", "")
 pytestmark = pytest.mark.skipif(not BUILD, reason="AC_BUILD_DIR not set")
@@ -143,15 +144,9 @@ def stack(tmp_path):
                   "--pending_ttl_s=5"]
     procs = {"cache": start(cache_args, tmp_path / "cache-1.log")}
     proxy = DelayProxy(cache_port)
-    procs["policy"] = start(
-        [f"{BUILD}/server/policy_server",
-         f"--model={BUILD}/tests/models/python_policy.pt",
-         f"--cache=127.0.0.1:{proxy.port}", "--cache_namespace=faults",
-         "--key_dim=32", "--density=0.25", "--t_hit=0.999",
-         "--lookup_timeout_ms=50", "--max_queue_delay_us=0",
-         "--listen=127.0.0.1:0", f"--port_file={tmp_path}/policy.port"],
-        tmp_path / "policy.log")
-    target = f"127.0.0.1:{wait_for_port(tmp_path / 'policy.port', procs['policy'])}"
+    procs["policy"], target = start_policy_server(
+        BUILD, tmp_path, f"--cache=127.0.0.1:{proxy.port}", "--cache_namespace=faults",
+        "--t_hit=0.999", "--lookup_timeout_ms=50", "--max_queue_delay_us=0")
     client = PolicyClient(target)
     wait_until_answering(client)
 
@@ -255,13 +250,9 @@ def test_predicts_survive_cache_faults_and_hits_come_back(stack):
 
 
 def test_sigterm_drains_the_predicts_in_flight(tmp_path):
-    policy = start([f"{BUILD}/server/policy_server",
-                    f"--model={BUILD}/tests/models/python_policy.pt", "--cache=none",
-                    "--key_dim=32", "--density=0.25",
-                    "--max_queue_delay_us=200000", "--drain_grace_ms=3000",
-                    "--listen=127.0.0.1:0", f"--port_file={tmp_path}/policy.port"],
-                   tmp_path / "policy.log")
-    target = f"127.0.0.1:{wait_for_port(tmp_path / 'policy.port', policy)}"
+    policy, target = start_policy_server(
+        BUILD, tmp_path, "--cache=none", "--max_queue_delay_us=200000",
+        "--drain_grace_ms=3000")
     client = PolicyClient(target, timeout_s=5.0, retries=0)
     wait_until_answering(client)
     results, lock, stop = [], threading.Lock(), threading.Event()

@@ -21,7 +21,8 @@ import numpy as np
 import pytest
 
 from actioncache.client import ActionCacheError, PolicyClient
-from local_services import start, wait_for_port, wait_until_answering
+from local_services import (start_cache_service, start_policy_server,
+                            wait_until_answering)
 
 BUILD = os.environ.get("AC_BUILD_DIR", "")
 SECONDS = float(os.environ.get("AC_SOAK_SECONDS", "40"))
@@ -89,25 +90,19 @@ def cache_stats(cache_port):
 
 
 def test_a_soak_grows_nothing_but_the_cache(tmp_path):
-    cache = start([f"{BUILD}/cache_service/cache_service", "--listen=127.0.0.1:0",
-                   f"--port_file={tmp_path}/cache.port", f"--db_path={tmp_path}/c.db",
-                   "--sync=normal", "--pending_ttl_s=2",
-                   # Outcomes (kept for idempotent replays) are the one thing
-                   # that grows with the episodes served; a short retention
-                   # lets the soak see them level off.
-                   "--outcome_retention_s=5"], tmp_path / "cache.log")
+    cache, cache_port = start_cache_service(
+        BUILD, tmp_path, "--sync=normal", "--pending_ttl_s=2",
+        # Outcomes (kept for idempotent replays) are the one thing that
+        # grows with the episodes served; a short retention lets the soak
+        # see them level off.
+        "--outcome_retention_s=5")
     procs = [cache]
     try:
-        cache_port = wait_for_port(tmp_path / "cache.port", cache)
-        policy = start([f"{BUILD}/server/policy_server",
-                        f"--model={BUILD}/tests/models/python_policy.pt",
-                        f"--cache=127.0.0.1:{cache_port}", "--cache_namespace=soak",
-                        "--key_dim=32", "--density=0.25", "--t_hit=0.999",
-                        "--capacity=60", "--max_queue_delay_us=2000",
-                        "--listen=127.0.0.1:0", f"--port_file={tmp_path}/policy.port"],
-                       tmp_path / "policy.log")
+        policy, target = start_policy_server(
+            BUILD, tmp_path, f"--cache=127.0.0.1:{cache_port}",
+            "--cache_namespace=soak", "--t_hit=0.999", "--capacity=60",
+            "--max_queue_delay_us=2000")
         procs.append(policy)
-        target = f"127.0.0.1:{wait_for_port(tmp_path / 'policy.port', policy)}"
         robots = Robots(target)
         wait_until_answering(robots.client)
         threads = [threading.Thread(target=robots.robot, args=(i,)) for i in range(ROBOTS)]
@@ -124,9 +119,9 @@ def test_a_soak_grows_nothing_but_the_cache(tmp_path):
                             "cache": proc_sample(cache.pid),
                             "policy": proc_sample(policy.pid),
                             "db_mib": round(sum(
-                                os.path.getsize(f"{tmp_path}/c.db{x}")
+                                os.path.getsize(f"{tmp_path}/cache.db{x}")
                                 for x in ("", "-wal")
-                                if os.path.exists(f"{tmp_path}/c.db{x}")) / 2**20, 2)})
+                                if os.path.exists(f"{tmp_path}/cache.db{x}")) / 2**20, 2)})
         robots.stop.set()
         for t in threads:
             t.join(timeout=30)
