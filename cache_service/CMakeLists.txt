@@ -35,7 +35,7 @@ target_include_directories(ac_cache
 target_link_libraries(ac_cache
   PUBLIC ac_common absl::status absl::statusor absl::synchronization
          absl::time absl::flat_hash_map absl::strings
-  PRIVATE PkgConfig::SQLITE3 spdlog::spdlog)
+  PRIVATE PkgConfig::SQLITE3 ZLIB::ZLIB spdlog::spdlog)
 
 if(ACTIONCACHE_BUILD_SERVICES)
   add_subdirectory(grpc)

@@ -1,8 +1,11 @@
 #include "sqlite_codec.h"
 
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <vector>
+
+#include <zlib.h>
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
@@ -24,6 +27,42 @@ absl::Status CheckEntryIds(const std::vector<StoredEntry>& entries) {
     }
   }
   return absl::OkStatus();
+}
+
+namespace {
+
+uLong Crc(uLong crc, absl::string_view bytes) {
+  // zlib takes a uInt length: feed very large BLOBs in pieces.
+  constexpr size_t kPiece = 1u << 30;
+  for (size_t at = 0; at < bytes.size(); at += kPiece) {
+    const size_t n = std::min(kPiece, bytes.size() - at);
+    crc = crc32(crc, reinterpret_cast<const Bytef*>(bytes.data() + at),
+                static_cast<uInt>(n));
+  }
+  return crc;
+}
+
+template <typename T>
+absl::string_view Raw(const T& value) {
+  return absl::string_view(reinterpret_cast<const char*>(&value), sizeof(T));
+}
+
+}  // namespace
+
+uint32_t EntryChecksum(EntryId id, int64_t step, absl::string_view episode_id,
+                       absl::string_view key_bytes,
+                       absl::string_view value_bytes) {
+  // Lengths go in too, so bytes cannot move between fields unnoticed.
+  const uint64_t lengths[3] = {episode_id.size(), key_bytes.size(),
+                               value_bytes.size()};
+  uLong crc = crc32(0L, Z_NULL, 0);
+  crc = Crc(crc, Raw(id));
+  crc = Crc(crc, Raw(step));
+  crc = Crc(crc, Raw(lengths));
+  crc = Crc(crc, episode_id);
+  crc = Crc(crc, key_bytes);
+  crc = Crc(crc, value_bytes);
+  return static_cast<uint32_t>(crc);
 }
 
 std::string EncodeShape(const std::vector<int64_t>& shape) {

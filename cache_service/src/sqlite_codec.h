@@ -74,6 +74,18 @@ absl::StatusOr<std::vector<int64_t>> DecodeShape(absl::string_view text);
 int64_t EncodeState(EpisodeState state);
 absl::StatusOr<EpisodeState> DecodeState(int64_t code);
 
+// The CRC-32 (zlib's) of what a lookup serves from an entry: its id, step,
+// episode id, key and value bytes. Stored beside the row, so that flipped
+// bytes, which SQLite's own checks do not see inside a BLOB, are caught
+// when the entry is read back.
+uint32_t EntryChecksum(EntryId id, int64_t step, absl::string_view episode_id,
+                       absl::string_view key_bytes,
+                       absl::string_view value_bytes);
+inline uint32_t EntryChecksum(const StoredEntry& entry) {
+  return EntryChecksum(entry.id, entry.step, entry.episode_id,
+                       EncodeArray(entry.key), EncodeArray(entry.value));
+}
+
 // PolicyName's inverse, with an unknown name as DATA_LOSS.
 absl::StatusOr<PolicyKind> DecodePolicy(const std::string& name);
 

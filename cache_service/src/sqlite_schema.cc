@@ -1,6 +1,9 @@
 #include "sqlite_schema.h"
 
+#include <cstdint>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
@@ -8,12 +11,13 @@
 #include "absl/strings/str_cat.h"
 #include "actioncache/cache/store.h"
 #include "actioncache/common/status_macros.h"
+#include "sqlite_codec.h"
 #include "sqlite_db.h"
 
 namespace actioncache::cache::sqlite {
 namespace {
 
-constexpr int kSchemaVersion = 2;
+constexpr int kSchemaVersion = 3;
 
 // Entries are a rowid table rather than WITHOUT ROWID: a row holds a few KB
 // of key and value, and WITHOUT ROWID tables are only a win for rows much
@@ -53,6 +57,7 @@ CREATE TABLE IF NOT EXISTS entries (
   task TEXT NOT NULL DEFAULT '',
   fingerprint TEXT NOT NULL DEFAULT '',
   committed_at_ms INTEGER NOT NULL DEFAULT 0,
+  checksum INTEGER NOT NULL DEFAULT 0,
   PRIMARY KEY (namespace, id)
 );
 CREATE TABLE IF NOT EXISTS episodes (
@@ -113,6 +118,37 @@ UPDATE entries SET
          AND e.episode_id = entries.episode_id), 0);
 )sql";
 
+// Version 2 to 3 adds each entry's checksum (sqlite_codec.h), computed
+// here for the rows already in the file.
+constexpr char kAddChecksumSql[] =
+    "ALTER TABLE entries ADD COLUMN checksum INTEGER NOT NULL DEFAULT 0";
+constexpr char kSelectForChecksum[] =
+    "SELECT rowid, id, step, episode_id, key, value FROM entries";
+constexpr char kSetChecksum[] =
+    "UPDATE entries SET checksum = ?1 WHERE rowid = ?2";
+
+absl::Status MigrateV2(Db& db) {
+  RETURN_IF_ERROR(db.Exec(kAddChecksumSql));
+  std::vector<std::pair<int64_t, uint32_t>> sums;  // rowid, checksum
+  {
+    ASSIGN_OR_RETURN(Statement rows, db.Prepare(kSelectForChecksum));
+    for (;;) {
+      ASSIGN_OR_RETURN(const bool more, rows.Step());
+      if (!more) break;
+      sums.emplace_back(
+          rows.ColumnInt(0),
+          EntryChecksum(static_cast<EntryId>(rows.ColumnInt(1)),
+                        rows.ColumnInt(2), rows.ColumnText(3),
+                        rows.ColumnBlob(4), rows.ColumnBlob(5)));
+    }
+  }
+  for (const auto& [rowid, sum] : sums) {  // not while the SELECT runs
+    ASSIGN_OR_RETURN(Statement update, db.Prepare(kSetChecksum));
+    RETURN_IF_ERROR(update.Int(sum).Int(rowid).Run());
+  }
+  return absl::OkStatus();
+}
+
 // WAL lets a commit be one sequential append (one fsync) instead of the
 // rollback journal's several, and keeps readers off the writer's lock.
 absl::Status EnableWal(Db& db, const std::string& path) {
@@ -166,9 +202,12 @@ absl::Status CreateOrCheckSchema(Db& db) {
   // file cannot both create the schema.
   ASSIGN_OR_RETURN(const int version, SchemaVersion(db));
   if (version == kSchemaVersion) return absl::OkStatus();
-  if (version == 1) {
-    RETURN_IF_ERROR(db.Exec(kMigrateV1Sql));
-    RETURN_IF_ERROR(db.Exec(kProvenanceSql));
+  if (version == 1 || version == 2) {
+    if (version == 1) {
+      RETURN_IF_ERROR(db.Exec(kMigrateV1Sql));
+      RETURN_IF_ERROR(db.Exec(kProvenanceSql));
+    }
+    RETURN_IF_ERROR(MigrateV2(db));
     return db.Exec(absl::StrCat("PRAGMA user_version=", kSchemaVersion).c_str());
   }
   if (version != 0) {

@@ -43,7 +43,8 @@ using sqlite::TxMode;
 // SqliteStoreOptions::sync_full promises.
 class SqliteStore final : public Store {
  public:
-  explicit SqliteStore(std::unique_ptr<sqlite::Db> db) : db_(std::move(db)) {}
+  SqliteStore(std::unique_ptr<sqlite::Db> db, std::string path)
+      : db_(std::move(db)), path_(std::move(path)) {}
 
   absl::Status CreateNamespace(const NamespaceInfo& info) override;
   absl::Status UpdateNamespace(const NamespaceInfo& info) override;
@@ -122,6 +123,7 @@ class SqliteStore final : public Store {
 
   absl::Mutex mu_;
   std::unique_ptr<sqlite::Db> db_ ABSL_GUARDED_BY(mu_);
+  const std::string path_;  // for messages
 };
 
 // ---- Namespaces ------------------------------------------------------------
@@ -309,7 +311,12 @@ absl::Status SqliteStore::ForEachEntry(
     const std::string& ns, const std::function<void(StoredEntry&&)>& fn) {
   absl::MutexLock lock(&mu_);
   ASSIGN_OR_RETURN(Transaction tx, BeginRead());
-  return tx.Finish(ForEachEntryLocked(ns, fn));
+  absl::Status read = tx.Finish(ForEachEntryLocked(ns, fn));
+  if (!absl::IsDataLoss(read)) return read;
+  return absl::DataLossError(absl::StrCat(
+      "store file ", path_, " is corrupted: namespace '", ns, "', ",
+      read.message(), ". Restore the file from a backup, or move it aside "
+      "to start with an empty cache"));
 }
 
 absl::StatusOr<std::vector<EpisodeRecord>> SqliteStore::LoadOutcomesLocked(
@@ -368,7 +375,7 @@ absl::StatusOr<std::unique_ptr<Store>> OpenSqliteStore(
   RETURN_IF_ERROR(sqlite::CheckIntegrity(*db, options.path));
   RETURN_IF_ERROR(sqlite::ConfigureConnection(*db, options));
   RETURN_IF_ERROR(sqlite::EnsureSchema(*db));
-  return std::unique_ptr<Store>(std::make_unique<SqliteStore>(std::move(db)));
+  return std::unique_ptr<Store>(std::make_unique<SqliteStore>(std::move(db), options.path));
 }
 
 }  // namespace actioncache::cache

@@ -55,12 +55,12 @@ constexpr char kCountEvictions[] =
 
 constexpr char kInsertEntry[] =
     "INSERT INTO entries (namespace, id, episode_id, step, key, value, "
-    "robot_id, task, fingerprint, committed_at_ms) "
-    "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)";
+    "robot_id, task, fingerprint, committed_at_ms, checksum) "
+    "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)";
 constexpr char kDeleteEntry[] =
     "DELETE FROM entries WHERE namespace = ?1 AND id = ?2";
 constexpr char kSelectEntries[] =
-    "SELECT id, episode_id, step, key, value FROM entries "
+    "SELECT id, episode_id, step, key, value, checksum FROM entries "
     "WHERE namespace = ?1 ORDER BY id";
 
 constexpr char kUpsertEpisode[] =
@@ -142,6 +142,13 @@ absl::StatusOr<StoredEntry> ReadEntry(const Statement& row) {
   entry.step = row.ColumnInt(2);
   ASSIGN_OR_RETURN(entry.key, DecodeArray<float>(row.ColumnBlob(3), "key"));
   ASSIGN_OR_RETURN(entry.value, DecodeArray<float>(row.ColumnBlob(4), "value"));
+  const uint32_t stored = static_cast<uint32_t>(row.ColumnInt(5));
+  if (EntryChecksum(entry) != stored) {
+    return absl::DataLossError(absl::StrCat(
+        "entry ", entry.id, " (episode '", entry.episode_id, "', step ",
+        entry.step, ") fails its checksum: its stored bytes changed after "
+        "they were written"));
+  }
   return entry;
 }
 
@@ -246,6 +253,7 @@ absl::Status InsertEntry(Db& db, const std::string& ns,
       .Text(entry.task)
       .Text(entry.key_space_fingerprint)
       .Int(absl::ToUnixMillis(entry.committed_at))
+      .Int(EntryChecksum(entry))
       .Run();
 }
 

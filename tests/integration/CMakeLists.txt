@@ -9,7 +9,10 @@ ac_add_test(cache_service_integration_test
   SOURCES cache_service_integration_test.cc
   LIBS ac_cache_service_process ac_client LABELS integration)
 ac_add_test(cache_service_crash_test
-  SOURCES cache_service_crash_test.cc
+  SOURCES cache_service_crash_test.cc crash_history.cc
+  LIBS ac_cache_service_process ac_client LABELS integration)
+ac_add_test(cache_service_maintenance_crash_test
+  SOURCES cache_service_maintenance_crash_test.cc crash_history.cc
   LIBS ac_cache_service_process ac_client LABELS integration)
 
 # Test-only copy of the reflection protocol, in a binary that does not link

@@ -1,6 +1,7 @@
 """cache_service on damaged store files, against the real binary on
-127.0.0.1: a truncated file, a block of garbage inside it, a WAL cut short
-after a SIGKILL, and a file that is no database at all. Each either
+127.0.0.1: a truncated file, a block of garbage inside it, one flipped bit
+in a value, a WAL cut short after a SIGKILL, and a file that is no
+database at all. Each either
 refuses to start with a message that names the file, or recovers to the
 last good commit and serves only what was committed, whole episodes only.
 Needs AC_BUILD_DIR (ctest sets it)."""
@@ -143,6 +144,20 @@ def test_garbage_inside_the_store_is_refused_or_never_served(tmp_path):
     if kind == "refused":
         assert "corrupted" in detail, detail
     # "served" went through check_served: whole episodes, right values.
+
+
+def test_a_flipped_bit_in_a_value_is_refused_not_served(tmp_path):
+    """SQLite's page checks accept it; the entry's checksum does not."""
+    db = fill(tmp_path, signal.SIGTERM)
+    data = bytearray(open(db, "rb").read())
+    value = np.full(2, 30 + 1 / 10, np.float32).tobytes()  # episode 30, step 1
+    assert data.count(value) == 1
+    data[data.find(value) + 2] ^= 0x10
+    open(db, "wb").write(bytes(data))
+    kind, detail = outcome(db, tmp_path)
+    assert kind == "refused", detail
+    print("store files: flipped bit:", detail.strip().splitlines()[-1])
+    assert "corrupted" in detail and db in detail and "checksum" in detail, detail
 
 
 def test_a_file_that_is_no_database_is_refused(tmp_path):

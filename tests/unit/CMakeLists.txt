@@ -3,6 +3,7 @@ ac_add_test(replacement_policy_test SOURCES replacement_policy_test.cc LIBS ac_c
 ac_add_test(flat_index_test SOURCES flat_index_test.cc LIBS ac_cache)
 ac_add_test(sqlite_store_test SOURCES sqlite_store_test.cc LIBS ac_cache)
 ac_add_test(sqlite_provenance_test SOURCES sqlite_provenance_test.cc LIBS ac_cache)
+ac_add_test(sqlite_checksum_test SOURCES sqlite_checksum_test.cc LIBS ac_cache)
 ac_add_test(cache_test SOURCES cache_test.cc LIBS ac_cache)
 ac_add_test(cache_episodes_test SOURCES cache_episodes_test.cc LIBS ac_cache)
 ac_add_test(cache_provenance_test SOURCES cache_provenance_test.cc LIBS ac_cache)

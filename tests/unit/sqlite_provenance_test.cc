@@ -130,7 +130,7 @@ TEST(SqliteProvenanceTest, AVersionOneFileIsMigratedInPlace) {
   ExecRaw(OpenRaw(db.path()).get(), kSchemaV1);
   auto store = OpenStore(db.path());
   ASSERT_NE(store, nullptr);
-  EXPECT_EQ(QueryRaw(db.path(), "PRAGMA user_version"), "2");
+  EXPECT_EQ(QueryRaw(db.path(), "PRAGMA user_version"), "3");
   std::vector<StoredEntry> entries;
   ASSERT_TRUE(store->ForEachEntry("ns", [&](StoredEntry&& e) {
                        entries.push_back(std::move(e));

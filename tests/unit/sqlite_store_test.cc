@@ -637,7 +637,7 @@ TEST(SqliteStoreTest, FileIsInWalModeWithSchemaVersion) {
   std::unique_ptr<Store> store = OpenStore(db.path());
   ASSERT_NE(store, nullptr);
   EXPECT_EQ(QueryRaw(db.path(), "PRAGMA journal_mode"), "wal");
-  EXPECT_EQ(QueryRaw(db.path(), "PRAGMA user_version"), "2");
+  EXPECT_EQ(QueryRaw(db.path(), "PRAGMA user_version"), "3");
   EXPECT_EQ(QueryRaw(db.path(),
                      "SELECT count(*) FROM sqlite_master WHERE type = 'table' "
                      "AND name IN ('namespaces', 'entries', 'episodes', "
@@ -652,12 +652,12 @@ TEST(SqliteStoreTest, RefusesFileWithOtherSchemaVersion) {
     ASSERT_NE(store, nullptr);
     ASSERT_TRUE(store->CreateNamespace(MakeInfo("ns")).ok());
   }
-  ExecRaw(OpenRaw(db.path()).get(), "PRAGMA user_version = 3");
+  ExecRaw(OpenRaw(db.path()).get(), "PRAGMA user_version = 4");
   SqliteStoreOptions options;
   options.path = db.path();
   absl::StatusOr<std::unique_ptr<Store>> store = OpenSqliteStore(options);
   EXPECT_TRUE(absl::IsFailedPrecondition(store.status())) << store.status();
-  EXPECT_EQ(QueryRaw(db.path(), "PRAGMA user_version"), "3");  // untouched
+  EXPECT_EQ(QueryRaw(db.path(), "PRAGMA user_version"), "4");  // untouched
 }
 
 TEST(SqliteStoreTest, RefusesForeignDatabaseWithoutSchemaVersion) {
