@@ -6,6 +6,12 @@ if(ACTIONCACHE_BUILD_SERVICES)
     absl::flags_usage_internal)
 endif()
 
+if(ACTIONCACHE_BUILD_SERVICES)
+  add_executable(near_cache_bench near_cache_bench.cc)
+  target_link_libraries(near_cache_bench PRIVATE ac_cache ac_cache_grpc
+    ac_client ac_rpc absl::flags absl::flags_parse)
+endif()
+
 add_executable(projection_bench projection_bench.cc)
 target_link_libraries(projection_bench PRIVATE ac_engine absl::flags absl::flags_parse)
 

@@ -19,6 +19,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
 #include "actioncache/cache_grpc/cache_service_impl.h"
+#include "actioncache/client/near_cache.h"
 #include "actioncache/client/remote_cache.h"
 #include "actioncache/common/splitmix64.h"
 #include "actioncache/engine/policy_engine.h"
@@ -179,6 +180,22 @@ void Latency(engine::ModelBackend& model, int repeats) {
   engine::PredictOptions hit0;
   hit0.n_hit = 0;
   LatencyRow(*e, "ActionCache hit, N_hit = 0", hit0, 1, repeats, full);
+  // The same namespace through a near cache: the service's replica in
+  // this process answers the lookups.
+  actioncache::client::NearCacheOptions no;
+  no.remote = ro;
+  no.ns = "bench";
+  auto near_cache = actioncache::client::NewNearCache(no);
+  for (int i = 0; i < 2000 && !near_cache->status().synced; ++i) {
+    absl::SleepFor(absl::Milliseconds(5));
+  }
+  {
+    auto near = std::move(*engine::PolicyEngine::Create(eo, &model,
+                                                        near_cache.get()));
+    LatencyRow(*near, "hit, N_hit = 1, near cache", hit1, 1, repeats, full);
+    LatencyRow(*near, "hit, N_hit = 0, near cache", hit0, 1, repeats, full);
+  }
+  near_cache.reset();
   // The same namespace through the embedded library: no RPC on the path.
   if (!external.empty()) return;
   auto embedded =

@@ -21,6 +21,10 @@ add_library(ac_cache
   src/namespace_state.cc
   src/namespace_episodes.cc
   src/namespace_provenance.cc
+  src/namespace_replica.cc
+  src/lookup_rule.cc
+  src/change_log.cc
+  src/cache.cc
   src/namespace_decide.cc
   src/cache_impl.cc
   src/trace_writer.cc

@@ -9,14 +9,17 @@
 #include "absl/flags/flag.h"
 #include "actioncache/common/program_flags.h"
 #include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "absl/synchronization/notification.h"
 #include "actioncache/cache/cache.h"
+#include "actioncache/client/near_cache.h"
 #include "actioncache/client/remote_cache.h"
 #include "actioncache/engine/policy_engine.h"
 #include "actioncache/engine/model_file.h"
 #include "actioncache/metrics/metrics_server.h"
+#include "actioncache/policy_grpc/near_cache_metrics.h"
 #include "actioncache/policy_grpc/policy_service_impl.h"
 #include "actioncache/common/status_macros.h"
 #include "actioncache/rpc/auth_flags.h"
@@ -42,6 +45,13 @@ ABSL_FLAG(int32_t, blas_threads, 0,
 ABSL_FLAG(std::string, cache, "127.0.0.1:50052",
           "cache_service host:port, 'embedded' (in-process, see --cache_db) "
           "or 'none'");
+ABSL_FLAG(std::string, cache_mode, "remote",
+          "with --cache=host:port: 'remote' (every lookup an RPC to the "
+          "cache service) or 'near' (a read replica of --cache_namespace in "
+          "this process answers lookups; commits still go to the service)");
+ABSL_FLAG(int32_t, near_report_ms, 100,
+          "--cache_mode=near: how often lookups answered here are reported "
+          "to the cache service (its replacement policy and counters)");
 ABSL_FLAG(std::string, cache_db, "policy_cache.db",
           "SQLite file of the embedded cache");
 ABSL_FLAG(std::string, cache_namespace, "default", "cache namespace to use");
@@ -135,16 +145,25 @@ absl::StatusOr<engine::EngineOptions> EngineOptionsFromFlags() {
   return o;
 }
 
-// The cache the engine uses: remote (default), embedded, or none.
+// The cache the engine uses: remote (default), near, embedded, or none.
 struct CacheHandle {
   std::unique_ptr<cache::Cache> remote;
+  std::unique_ptr<actioncache::client::NearCache> near;
   std::unique_ptr<cache::LocalCache> local;
-  cache::Cache* get() const { return local ? local.get() : remote.get(); }
+  cache::Cache* get() const {
+    if (local) return local.get();
+    return near ? near.get() : remote.get();
+  }
 };
 
 absl::StatusOr<CacheHandle> OpenCache() {
   CacheHandle h;
   const std::string where = absl::GetFlag(FLAGS_cache);
+  const std::string mode = absl::GetFlag(FLAGS_cache_mode);
+  if (mode == "near" && (where == "none" || where == "embedded")) {
+    return absl::InvalidArgumentError(
+        "--cache_mode=near needs --cache=host:port of a cache service");
+  }
   if (where == "none") return h;
   if (where == "embedded") {
     cache::CacheOptions o;
@@ -164,16 +183,33 @@ absl::StatusOr<CacheHandle> OpenCache() {
   RETURN_IF_ERROR(actioncache::client::LoadCredentialFiles(files, &o.channel));
   o.lookup_timeout = absl::Milliseconds(absl::GetFlag(FLAGS_lookup_timeout_ms));
   o.max_attempts = 1;  // Predict falls back instead of waiting on retries
+  if (mode == "near") {
+    actioncache::client::NearCacheOptions n;
+    n.remote = o;
+    n.ns = absl::GetFlag(FLAGS_cache_namespace);
+    n.report_interval = absl::Milliseconds(absl::GetFlag(FLAGS_near_report_ms));
+    h.near = actioncache::client::NewNearCache(n);
+    return h;
+  }
+  if (mode != "remote") {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "--cache_mode must be 'remote' or 'near', not '", mode, "'"));
+  }
   h.remote = actioncache::client::NewRemoteCache(o);
   return h;
 }
 
-void Maintain(cache::LocalCache* local, absl::Notification* stop) {
+// Once a second: the embedded cache's expiry and checkpoints, the near
+// cache's metrics.
+void Maintain(const CacheHandle* cache,
+              actioncache::policy_grpc::NearCacheMetrics* near_metrics,
+              absl::Notification* stop) {
   int tick = 0;
   while (!stop->WaitForNotificationWithTimeout(absl::Seconds(1))) {
-    if (!local) continue;
-    local->ExpirePending().IgnoreError();
-    if (++tick % 30 == 0) local->Checkpoint().IgnoreError();
+    if (cache->near && near_metrics) near_metrics->Update(cache->near->status());
+    if (!cache->local) continue;
+    cache->local->ExpirePending().IgnoreError();
+    if (++tick % 30 == 0) cache->local->Checkpoint().IgnoreError();
   }
 }
 
@@ -254,7 +290,12 @@ int Serve() {
   spdlog::info("serving on port {}, key space {}", (*runner)->port(),
                (*eng)->fingerprint());
   absl::Notification stop;
-  std::thread maintenance(Maintain, cache->local.get(), &stop);
+  std::unique_ptr<actioncache::policy_grpc::NearCacheMetrics> near_metrics;
+  if (cache->near && metrics) {
+    near_metrics =
+        std::make_unique<actioncache::policy_grpc::NearCacheMetrics>(*registry);
+  }
+  std::thread maintenance(Maintain, &*cache, near_metrics.get(), &stop);
   const int sig = actioncache::rpc::WaitForShutdownSignal();
   spdlog::info("signal {}: draining", sig);
   (*runner)->Drain([&service] { service.StartDraining(); });
@@ -272,7 +313,8 @@ int main(int argc, char** argv) {
   actioncache::ParseProgramFlags(
       argc, argv,
       "Serves actioncache.v1.PolicyService for a TorchScript flow policy.\n"
-      "Usage: policy_server --model=policy.pt [--cache=host:port|embedded|none]");
+      "Usage: policy_server --model=policy.pt [--cache=host:port|embedded|none] "
+      "[--cache_mode=remote|near]");
   if (absl::Status s = actioncache::rpc::SetLogLevel(
           absl::GetFlag(FLAGS_log_level));
       !s.ok()) {

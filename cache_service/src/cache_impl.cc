@@ -157,6 +157,27 @@ class LocalCacheImpl final : public LocalCache {
     return state->Stats();
   }
 
+  absl::StatusOr<ChangeBatch> ReadChanges(absl::string_view ns,
+                                          absl::string_view fingerprint,
+                                          const ChangeCursor& after,
+                                          int max_changes,
+                                          absl::Duration wait) override {
+    ASSIGN_OR_RETURN(Ptr state, Find(ns));
+    return state->ReadChanges(fingerprint, after, max_changes, wait);
+  }
+
+  absl::Status ReportLookups(
+      absl::string_view ns, absl::string_view fingerprint,
+      const std::vector<ReportedLookup>& lookups) override {
+    for (const ReportedLookup& l : lookups) {
+      if (l.step.episode_id.empty()) continue;
+      RETURN_IF_ERROR(ValidateId("episode_id", l.step.episode_id));
+      RETURN_IF_ERROR(ValidateOptionalId("robot_id", l.step.robot_id));
+    }
+    ASSIGN_OR_RETURN(Ptr state, Find(ns));
+    return state->ApplyReport(fingerprint, lookups);
+  }
+
   absl::StatusOr<EntryProvenance> GetEntry(absl::string_view ns,
                                            EntryId id) override {
     ASSIGN_OR_RETURN(Ptr state, Find(ns));

@@ -97,7 +97,12 @@ void NamespaceState::ReturnPending(absl::string_view episode_id) {
 void NamespaceState::FinishEpisode(const EpisodeRecord& record,
                                    int64_t released) {
   absl::MutexLock lock(&pending_mu_);
-  pending_.erase(record.episode_id);
+  if (pending_.erase(record.episode_id) > 0) {
+    NamespaceChange closed;
+    closed.kind = NamespaceChange::Kind::kEpisodeClosed;
+    closed.episode = {record.episode_id, record.robot_id};
+    changes_.Append(std::move(closed));
+  }
   pending_entries_ -= released;
   env_.budget->used -= released;
   outcomes_[record.episode_id] = record;
@@ -123,10 +128,14 @@ std::vector<PolicyRecord> NamespaceState::ChooseVictims(size_t incoming) {
 void NamespaceState::ApplyCommitted(const std::vector<StoredEntry>& added,
                                     const std::vector<PolicyRecord>& victims) {
   absl::MutexLock index_lock(&index_mu_);
-  for (const PolicyRecord& v : victims) index_.Remove(v.id);
+  std::vector<EntryId> removed;
+  for (const PolicyRecord& v : victims) {
+    if (index_.Remove(v.id)) removed.push_back(v.id);
+  }
   for (const StoredEntry& e : added) {
     index_.Add(e.id, e.key.data(), e.value.data());
   }
+  LogIndexChange(added, removed);
   absl::MutexLock policy_lock(&policy_mu_);
   for (const StoredEntry& e : added) policy_->Insert(e.id);
 }
@@ -283,9 +292,15 @@ absl::StatusOr<NamespaceInfo> NamespaceState::Update(
   RETURN_IF_ERROR(ValidateNamespaceConfig(info.config));
   RETURN_IF_ERROR(env_.store->UpdateNamespace(info));
   {
+    absl::MutexLock index_lock(&index_mu_);  // see changes_
     absl::MutexLock policy_lock(&policy_mu_);
     settings_ = Settings{info.config.default_t_hit, info.config.read_only,
                          info.config.capacity};
+    NamespaceChange change;
+    change.kind = NamespaceChange::Kind::kSettings;
+    change.default_t_hit = settings_.default_t_hit;
+    change.read_only = settings_.read_only;
+    changes_.Append(std::move(change));
   }
   RETURN_IF_ERROR(EvictToCapacity(info.config.capacity));
   return info;

@@ -46,6 +46,10 @@ absl::StatusOr<EpisodeInfo> NamespaceState::Open(const EpisodeStart& start) {
   if (inserted) {
     p.robot_id = start.robot_id;
     p.task = start.task;
+    NamespaceChange opened;
+    opened.kind = NamespaceChange::Kind::kEpisodeOpened;
+    opened.episode = {start.episode_id, start.robot_id};
+    changes_.Append(std::move(opened));
   } else if (p.robot_id != start.robot_id) {
     return absl::AlreadyExistsError(absl::StrCat(
         "episode '", start.episode_id, "' was started by another robot"));

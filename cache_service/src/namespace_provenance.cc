@@ -33,6 +33,7 @@ absl::StatusOr<std::vector<EntryId>> NamespaceState::Purge(
   {
     absl::MutexLock index_lock(&index_mu_);
     for (EntryId id : ids) index_.Remove(id);
+    LogIndexChange({}, ids);
     absl::MutexLock policy_lock(&policy_mu_);
     for (EntryId id : ids) policy_->Erase(id);
   }

@@ -6,11 +6,31 @@
 #include <algorithm>
 
 #include "absl/strings/str_cat.h"
+#include "absl/time/clock.h"
+#include "actioncache/cache/lookup_rule.h"
+#include "actioncache/common/splitmix64.h"
 #include "actioncache/common/status_macros.h"
 #include "actioncache/common/validation.h"
 #include "checkpoint_codec.h"
 
 namespace actioncache::cache {
+
+namespace {
+
+// What the change log keeps for replicas that reconnect (change_log.h).
+constexpr size_t kKeptChanges = 16384;
+constexpr size_t kKeptChangeBytes = size_t{64} << 20;
+
+// Differs between namespaces of the same name over time (a restart, a
+// drop and re-create): the time and where this state lives, mixed.
+uint64_t NewEpoch(const void* self) {
+  const uint64_t e = SplitMix64::Mix(
+      static_cast<uint64_t>(absl::ToUnixNanos(absl::Now())) ^
+      reinterpret_cast<uintptr_t>(self));
+  return e == 0 ? 1 : e;
+}
+
+}  // namespace
 
 NamespaceState::NamespaceState(const NamespaceInfo& info,
                                const NamespaceEnv& env,
@@ -23,6 +43,7 @@ NamespaceState::NamespaceState(const NamespaceInfo& info,
       index_(info.config.key_dim, info.config.ValueSize()),
       policy_(NewReplacementPolicy(info.config.policy,
                                    info.config.policy_seed)),
+      changes_(NewEpoch(this), kKeptChanges, kKeptChangeBytes),
       settings_{info.config.default_t_hit, info.config.read_only,
                 info.config.capacity} {}
 
@@ -49,6 +70,7 @@ int64_t NamespaceState::ReleaseForDrop() {
   const int64_t released = pending_entries_;
   pending_entries_ = 0;
   pending_.clear();
+  changes_.Close();  // replicas waiting on it return at once
   return released;
 }
 
@@ -95,45 +117,18 @@ absl::StatusOr<std::vector<LookupResult>> NamespaceState::Lookup(
     absl::string_view fingerprint, absl::Span<const float> keys,
     const LookupOptions& options) {
   RETURN_IF_ERROR(CheckFingerprint(fingerprint));
-  RETURN_IF_ERROR(ValidateKeys(keys));
-  if (options.t_hit && !(*options.t_hit > 0 && *options.t_hit <= 1)) {
-    return absl::InvalidArgumentError("t_hit must be in (0, 1]");
-  }
-  const size_t d = binding_.key_dim;
-  const size_t n = keys.size() / d;
-  if (!options.steps.empty() && options.steps.size() != n) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "lookup has ", n, " keys but ", options.steps.size(), " steps"));
-  }
-  std::vector<float> queries(keys.begin(), keys.end());
-  for (size_t i = 0; i < n; ++i) NormalizeL2(&queries[i * d], d);
-
+  ASSIGN_OR_RETURN(const std::vector<float> queries,
+                   PrepareQueries(keys, binding_.key_dim, options));
   Settings settings;
   {
     absl::MutexLock lock(&policy_mu_);
     settings = settings_;
   }
-  const float t_hit = options.prefill ? 1.0f
-                                      : options.t_hit.value_or(
-                                            settings.default_t_hit);
-  std::vector<LookupResult> results(n);
+  const float t_hit = EffectiveTHit(options, settings.default_t_hit);
+  std::vector<LookupResult> results;
   {
     absl::ReaderMutexLock lock(&index_mu_);
-    auto matches = n == 1 ? std::vector<std::optional<FlatIndex::Match>>{
-                                index_.TopOne(queries.data())}
-                          : index_.TopOneBatch(queries.data(), n);
-    for (size_t i = 0; i < n; ++i) {
-      LookupResult& r = results[i];
-      r.t_hit = t_hit;
-      if (!matches[i]) continue;
-      r.entry_id = matches[i]->id;
-      r.similarity = std::min(1.0f, matches[i]->similarity);
-      r.hit = !options.prefill && r.similarity >= t_hit;
-      if (r.hit && options.with_value) {
-        const float* v = index_.ValueAt(matches[i]->slot);
-        r.value.assign(v, v + index_.value_size());
-      }
-    }
+    results = AnswerLookups(index_, queries, t_hit, options);
   }
   RecordLookups(results, !options.read_only && !options.prefill &&
                              !settings.read_only);

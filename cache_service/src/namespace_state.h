@@ -29,6 +29,7 @@
 #include "actioncache/cache/flat_index.h"
 #include "actioncache/cache/replacement_policy.h"
 #include "actioncache/cache/store.h"
+#include "change_log.h"
 
 namespace actioncache::cache {
 
@@ -84,6 +85,13 @@ class NamespaceState {
   absl::StatusOr<EntryProvenance> GetEntry(EntryId id);
   absl::StatusOr<std::vector<RobotStats>> RobotStatsList();
   absl::StatusOr<std::vector<EntryId>> Purge(const PurgeFilter& filter);
+
+  // Read replicas (namespace_replica.cc; see replica.h).
+  absl::StatusOr<ChangeBatch> ReadChanges(absl::string_view fingerprint,
+                                          const ChangeCursor& after,
+                                          int max_changes, absl::Duration wait);
+  absl::Status ApplyReport(absl::string_view fingerprint,
+                           const std::vector<ReportedLookup>& lookups);
 
   absl::StatusOr<int64_t> ExpirePending();
   void ForgetOutcomesBefore(absl::Time cutoff);
@@ -165,6 +173,13 @@ class NamespaceState {
   absl::Status EvictToCapacity(int64_t capacity)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(decide_mu_);
   absl::Status RestorePolicy(const std::string& blob);
+  // The whole visible state and the log's head, for a new replica.
+  ChangeBatch Snapshot();
+  // Records committed entries and removals for replicas; call with
+  // index_mu_ held (exclusively), so snapshots see a consistent head.
+  void LogIndexChange(const std::vector<StoredEntry>& added,
+                      const std::vector<EntryId>& removed)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(index_mu_);
 
   const std::string name_;
   const NamespaceConfig binding_;  // immutable fields of the config
@@ -183,6 +198,11 @@ class NamespaceState {
 
   mutable absl::Mutex index_mu_ ABSL_ACQUIRED_AFTER(pending_mu_);
   FlatIndex index_ ABSL_GUARDED_BY(index_mu_);
+
+  // Changes for read replicas. Appended with pending_mu_ (episodes) or
+  // index_mu_ (entries, settings) held, so a snapshot that holds both
+  // reads a head that matches what it copies.
+  ChangeLog changes_;
 
   mutable absl::Mutex policy_mu_ ABSL_ACQUIRED_AFTER(index_mu_);
   std::unique_ptr<ReplacementPolicy> policy_ ABSL_GUARDED_BY(policy_mu_);

@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "absl/container/flat_hash_map.h"
+#include "actioncache/cache/forwarding_cache.h"
 #include "actioncache/cache/trace.h"
 
 namespace actioncache::cache {
@@ -19,28 +20,18 @@ namespace {
 // `inner` or the writer, so tracing adds no lock across namespaces beyond
 // a map update. A Stage racing a Commit of the same episode may leave its
 // keys behind; the next ExpirePending sweep drops them.
-class TracingCache final : public LocalCache {
+// Calls it does not override go to the inner cache unrecorded: purges (a
+// replay of a trace with purges keeps the purged entries) and replicas'
+// reported lookups (trace the central cache, remote mode, for policy
+// studies) among them.
+class TracingCache final : public Forwarding<LocalCache> {
  public:
   TracingCache(std::unique_ptr<LocalCache> inner,
                std::shared_ptr<TraceWriter> writer)
-      : inner_(std::move(inner)), writer_(std::move(writer)) {}
+      : Forwarding(std::move(inner)), writer_(std::move(writer)) {}
 
-  absl::StatusOr<NamespaceInfo> CreateNamespace(
-      absl::string_view name, const NamespaceConfig& config) override {
-    return inner_->CreateNamespace(name, config);
-  }
-  absl::StatusOr<NamespaceInfo> GetNamespace(absl::string_view name) override {
-    return inner_->GetNamespace(name);
-  }
-  absl::StatusOr<std::vector<NamespaceInfo>> ListNamespaces() override {
-    return inner_->ListNamespaces();
-  }
-  absl::StatusOr<NamespaceInfo> UpdateNamespace(
-      absl::string_view name, const NamespaceUpdate& update) override {
-    return inner_->UpdateNamespace(name, update);
-  }
   absl::StatusOr<int64_t> DropNamespace(absl::string_view name) override {
-    absl::StatusOr<int64_t> r = inner_->DropNamespace(name);
+    absl::StatusOr<int64_t> r = inner().DropNamespace(name);
     if (r.ok()) ForgetNamespace(name);
     return r;
   }
@@ -50,7 +41,7 @@ class TracingCache final : public LocalCache {
                                       absl::Span<const float> key,
                                       const LookupOptions& options) override {
     absl::StatusOr<LookupResult> r =
-        inner_->Lookup(ns, fingerprint, key, options);
+        inner().Lookup(ns, fingerprint, key, options);
     if (r.ok()) Log(writer_->AppendLookup(ns, options, key, *r));
     return r;
   }
@@ -59,7 +50,7 @@ class TracingCache final : public LocalCache {
       absl::string_view ns, absl::string_view fingerprint,
       absl::Span<const float> keys, const LookupOptions& options) override {
     absl::StatusOr<std::vector<LookupResult>> r =
-        inner_->LookupBatch(ns, fingerprint, keys, options);
+        inner().LookupBatch(ns, fingerprint, keys, options);
     if (!r.ok() || r->empty()) return r;
     const size_t dim = keys.size() / r->size();
     for (size_t i = 0; i < r->size(); ++i) {
@@ -73,11 +64,6 @@ class TracingCache final : public LocalCache {
     return r;
   }
 
-  absl::StatusOr<EpisodeInfo> OpenEpisode(absl::string_view ns,
-                                          const EpisodeStart& start) override {
-    return inner_->OpenEpisode(ns, start);
-  }
-
   absl::StatusOr<int64_t> Stage(absl::string_view ns,
                                 absl::string_view fingerprint,
                                 const EpisodeRef& episode,
@@ -85,7 +71,7 @@ class TracingCache final : public LocalCache {
     StagedKeys keys;
     for (const StagedEntry& e : entries) keys[e.step] = e.key;
     absl::StatusOr<int64_t> r =
-        inner_->Stage(ns, fingerprint, episode, std::move(entries));
+        inner().Stage(ns, fingerprint, episode, std::move(entries));
     if (r.ok()) Remember(ns, episode.episode_id, std::move(keys));
     return r;
   }
@@ -93,7 +79,7 @@ class TracingCache final : public LocalCache {
   absl::StatusOr<CommitResult> Commit(absl::string_view ns,
                                       const CommitRequest& request) override {
     const std::string& episode_id = request.episode_id;
-    absl::StatusOr<CommitResult> r = inner_->Commit(ns, request);
+    absl::StatusOr<CommitResult> r = inner().Commit(ns, request);
     if (!r.ok()) {
       ForgetIfSettled(ns, episode_id);
       return r;
@@ -115,7 +101,7 @@ class TracingCache final : public LocalCache {
                                     const EpisodeRef& episode,
                                     absl::string_view request_id) override {
     const std::string& episode_id = episode.episode_id;
-    absl::StatusOr<AbortResult> r = inner_->Abort(ns, episode, request_id);
+    absl::StatusOr<AbortResult> r = inner().Abort(ns, episode, request_id);
     if (!r.ok()) {
       ForgetIfSettled(ns, episode_id);
       return r;
@@ -125,37 +111,14 @@ class TracingCache final : public LocalCache {
     return r;
   }
 
-  absl::StatusOr<EpisodeInfo> GetEpisode(
-      absl::string_view ns, absl::string_view episode_id) override {
-    return inner_->GetEpisode(ns, episode_id);
-  }
-  absl::StatusOr<NamespaceStats> GetStats(absl::string_view ns) override {
-    return inner_->GetStats(ns);
-  }
-
-  absl::StatusOr<EntryProvenance> GetEntry(absl::string_view ns,
-                                           EntryId id) override {
-    return inner_->GetEntry(ns, id);
-  }
-  absl::StatusOr<std::vector<RobotStats>> ListRobotStats(
-      absl::string_view ns) override {
-    return inner_->ListRobotStats(ns);
-  }
-  // Purges are not recorded: a replay of a trace with purges in it keeps
-  // the purged entries.
-  absl::StatusOr<std::vector<EntryId>> Purge(
-      absl::string_view ns, const PurgeFilter& filter) override {
-    return inner_->Purge(ns, filter);
-  }
-
   absl::StatusOr<int64_t> ExpirePending() override {
-    absl::StatusOr<int64_t> r = inner_->ExpirePending();
+    absl::StatusOr<int64_t> r = inner().ExpirePending();
     ForgetSettled();
     return r;
   }
 
   absl::Status Checkpoint() override {
-    absl::Status s = inner_->Checkpoint();
+    absl::Status s = inner().Checkpoint();
     Log(writer_->Flush());
     return s;
   }
@@ -203,7 +166,7 @@ class TracingCache final : public LocalCache {
 
   // Drops the keys of an episode that is no longer pending (or unknown).
   void ForgetIfSettled(absl::string_view ns, absl::string_view episode_id) {
-    absl::StatusOr<EpisodeInfo> info = inner_->GetEpisode(ns, episode_id);
+    absl::StatusOr<EpisodeInfo> info = inner().GetEpisode(ns, episode_id);
     const bool settled = info.ok() ? info->state != EpisodeState::kPending
                                    : absl::IsNotFound(info.status());
     if (settled) Take(ns, episode_id);
@@ -236,7 +199,6 @@ class TracingCache final : public LocalCache {
     }
   }
 
-  const std::unique_ptr<LocalCache> inner_;
   const std::shared_ptr<TraceWriter> writer_;
   std::atomic<int64_t> failures_{0};
 

@@ -5,6 +5,7 @@
 #include "absl/synchronization/mutex.h"
 
 #include "actioncache/cache_grpc/proto_convert.h"
+#include "actioncache/cache_grpc/replica_convert.h"
 #include "actioncache/common/status_macros.h"
 #include "actioncache/rpc/status.h"
 #include "actioncache/rpc/tensor_codec.h"
@@ -182,6 +183,22 @@ class RemoteCache final : public cache::Cache {
 
   // Not retried: a purge repeated after a lost answer would remove
   // entries committed since.
+  // Never retried: a report that arrived but whose answer was lost would
+  // count twice.
+  absl::Status ReportLookups(
+      absl::string_view ns, absl::string_view fingerprint,
+      const std::vector<cache::ReportedLookup>& lookups) override {
+    v1::ReportLookupsRequest req;
+    req.set_namespace_name(std::string(ns));
+    req.set_key_space_fingerprint(std::string(fingerprint));
+    for (const cache::ReportedLookup& l : lookups) {
+      cache_grpc::ToProto(l, req.add_lookups());
+    }
+    v1::ReportLookupsResponse resp;
+    return Call(&v1::CacheService::Stub::ReportLookups, req, &resp,
+                options_.timeout, /*attempts=*/1);
+  }
+
   absl::StatusOr<std::vector<cache::EntryId>> Purge(
       absl::string_view ns, const cache::PurgeFilter& filter) override {
     v1::PurgeRequest req;

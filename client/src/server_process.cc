@@ -1,10 +1,13 @@
 #include "actioncache/client/server_process.h"
 
 #include <netinet/in.h>
+#include <signal.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 
 #include "absl/strings/str_cat.h"
 #include "actioncache/client/channel.h"
@@ -45,6 +48,16 @@ absl::StatusOr<int> ServerProcess::Stop(int sig) {
   absl::StatusOr<int> code = process_->Stop(sig, absl::Seconds(20));
   process_.reset();
   return code;
+}
+
+absl::Status ServerProcess::Signal(int sig) {
+  if (!process_ || !process_->running()) {
+    return absl::FailedPreconditionError("not running");
+  }
+  if (kill(process_->pid(), sig) != 0) {
+    return absl::InternalError(absl::StrCat("kill: ", strerror(errno)));
+  }
+  return absl::OkStatus();
 }
 
 std::string ServerProcess::target() const {

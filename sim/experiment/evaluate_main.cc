@@ -33,6 +33,10 @@ ABSL_FLAG(int32_t, execute_steps, 5, "steps of each chunk executed");
 ABSL_FLAG(int32_t, threads, 1, "LibTorch threads per policy_server");
 ABSL_FLAG(int32_t, blas_threads, 1,
           "OpenBLAS threads per policy_server (0: one per core)");
+ABSL_FLAG(bool, near_cache_rows, true,
+          "Table 1 also measures N_hit = 1 and 0 on a policy server with "
+          "--cache_mode=near (lookups answered in process), beside the "
+          "main server's remote lookups");
 ABSL_FLAG(bool, prefetch_head, true,
           "policy_server --prefetch_head (the head's weights kept warm while "
           "a lookup is in flight)");
@@ -78,6 +82,7 @@ actioncache::experiment::ExperimentOptions OptionsFromFlags() {
   o.threads = absl::GetFlag(FLAGS_threads);
   o.blas_threads = absl::GetFlag(FLAGS_blas_threads);
   o.prefetch_head = absl::GetFlag(FLAGS_prefetch_head);
+  o.near_cache_rows = absl::GetFlag(FLAGS_near_cache_rows);
   return o;
 }
 

@@ -8,6 +8,9 @@ add_dependencies(ac_cache_service_process cache_service)
 ac_add_test(cache_service_integration_test
   SOURCES cache_service_integration_test.cc
   LIBS ac_cache_service_process ac_client LABELS integration)
+ac_add_test(near_cache_integration_test
+  SOURCES near_cache_integration_test.cc
+  LIBS ac_cache_service_process ac_client LABELS integration)
 ac_add_test(cache_service_crash_test
   SOURCES cache_service_crash_test.cc crash_history.cc
   LIBS ac_cache_service_process ac_client LABELS integration)

@@ -12,6 +12,7 @@
 #include <fstream>
 
 #include "absl/strings/str_cat.h"
+#include "actioncache/client/near_cache.h"
 #include "actioncache/client/policy_client.h"
 #include "actioncache/rpc/auth.h"
 #include "cache_service_process.h"
@@ -200,6 +201,27 @@ TEST_F(AuthTest, BearerTokensOverPlaintextLoopback) {
   auto info = CacheAs(cache, admin)->GetEpisode(kNs, "ep");
   ASSERT_TRUE(info.ok());
   EXPECT_EQ(info->robot_id, "arm-1");  // the token's identity, not the request's
+
+  // Read replicas are policy servers' and admins': a robot may neither
+  // follow a namespace nor report lookups.
+  EXPECT_EQ(CacheAs(cache, robot)->ReportLookups(kNs, "any", {}).code(),
+            absl::StatusCode::kPermissionDenied);
+  client::ChannelOptions server;
+  server.bearer_token = "server-token-0123456789";
+  for (const client::ChannelOptions& who : {robot, server}) {
+    client::NearCacheOptions n;
+    n.remote.channel = who;
+    n.remote.channel.target = cache.target();
+    n.ns = kNs;
+    auto near = client::NewNearCache(n);
+    const bool is_server = who.bearer_token == server.bearer_token;
+    for (int i = 0; i < 500; ++i) {  // bounded: 10 s
+      const client::ReplicaStatus st = near->status();
+      if (st.synced || st.reconnects >= 2) break;
+      absl::SleepFor(absl::Milliseconds(20));
+    }
+    EXPECT_EQ(near->status().synced, is_server) << who.bearer_token;
+  }
 }
 
 TEST_F(AuthTest, OnlyAdminsCreateNamespacesWhenAsked) {

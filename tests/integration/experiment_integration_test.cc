@@ -44,7 +44,7 @@ TEST(ExperimentIntegrationTest, RunsTheProtocolAndWritesReports) {
 
   EXPECT_EQ(r->prefill.episodes, 6);
   EXPECT_EQ(r->prefill.hits, 0);  // T_hit = 1
-  ASSERT_EQ(r->table1.size(), 5u);
+  ASSERT_EQ(r->table1.size(), 7u);  // and N_hit = 1, 0 through a near cache
   for (const Measured& m : r->table1) {
     EXPECT_EQ(m.runs.size(), 2u) << m.label;
     EXPECT_EQ(m.pooled.episodes, 6) << m.label;
@@ -53,6 +53,13 @@ TEST(ExperimentIntegrationTest, RunsTheProtocolAndWritesReports) {
   EXPECT_DOUBLE_EQ(r->table1[0].pooled.mean_nfe(), 10.0);  // base NFE 10
   EXPECT_DOUBLE_EQ(r->table1[1].pooled.mean_nfe(), 1.0);   // base NFE 1
   EXPECT_EQ(r->table1[0].pooled.lookups, 0);               // bypassed
+  for (size_t i : {5u, 6u}) {
+    EXPECT_NE(r->table1[i].label.find("near cache"), std::string::npos);
+    // Entries to find exist only after a successful prefill episode.
+    if (r->table1[3].pooled.lookups > 0) {
+      EXPECT_GT(r->table1[i].pooled.lookups, 0) << r->table1[i].label;
+    }
+  }
   // Hits need committed entries: none without a successful prefill.
   if (r->prefill.successes == 0) {
     EXPECT_EQ(r->table1[3].pooled.hits, 0);
@@ -62,6 +69,10 @@ TEST(ExperimentIntegrationTest, RunsTheProtocolAndWritesReports) {
   ASSERT_EQ(r->capacity_sweep.size(), 2u);  // 50 and the live capacity
   EXPECT_EQ(r->replay.size(), 5u * 2);      // policies x T_hit
   EXPECT_GT(r->replay_lookups, 0);
+  ASSERT_EQ(r->near_replay.size(), 4u);
+  EXPECT_EQ(r->near_replay[0].delay, 0);
+  EXPECT_DOUBLE_EQ(r->near_replay[0].vs_immediate.same_victims, 1.0);
+  EXPECT_EQ(r->near_replay[1].result.lookups, r->replay_lookups);
   for (const ReplayRow& row : r->replay) {
     EXPECT_EQ(row.result.lookups, r->replay_lookups) << row.policy;
   }
@@ -69,8 +80,8 @@ TEST(ExperimentIntegrationTest, RunsTheProtocolAndWritesReports) {
   const std::string out = dir + "/reports";
   std::filesystem::create_directories(out);
   ASSERT_TRUE(WriteReports(*r, out).ok());
-  for (const char* f : {"table1", "latency", "replay", "t_hit_sweep",
-                        "capacity_sweep", "table1_by_task"}) {
+  for (const char* f : {"table1", "latency", "replay", "near_cache_replay",
+                        "t_hit_sweep", "capacity_sweep", "table1_by_task"}) {
     EXPECT_TRUE(std::filesystem::exists(out + "/" + f + ".md")) << f;
     EXPECT_TRUE(std::filesystem::exists(out + "/" + f + ".csv")) << f;
   }

@@ -124,6 +124,8 @@ class Case:
     # model's embedding); documented in the table.
     reaches_model: bool = False
     check: Optional[Callable[[object], bool]] = None  # for OK answers
+    # A server-streaming RPC: the code is the first message's or the error.
+    streaming: bool = False
 
 
 def _cache_cases():
@@ -295,6 +297,34 @@ def _cache_cases():
                                         committed_before_unix_ms=5)),
         Case(S, "Purge", "unknown namespace", "NOT_FOUND",
              lambda x: x.c.PurgeRequest(namespace_name="nope", robot_id="arm-1")),
+        Case(S, "WatchNamespace", "unknown namespace", "NOT_FOUND",
+             lambda x: x.c.WatchNamespaceRequest(namespace_name="nope",
+                                                 key_space_fingerprint=x.fp),
+             streaming=True),
+        Case(S, "WatchNamespace", "wrong fingerprint", "FAILED_PRECONDITION",
+             lambda x: x.c.WatchNamespaceRequest(namespace_name=x.ns,
+                                                 key_space_fingerprint="other"),
+             streaming=True),
+        Case(S, "WatchNamespace", "an epoch the service never had (a new snapshot)", "OK",
+             lambda x: x.c.WatchNamespaceRequest(namespace_name=x.ns,
+                                                 key_space_fingerprint=x.fp,
+                                                 epoch=12345, sequence=99),
+             check=lambda a: a.snapshot_begin and a.epoch != 12345, streaming=True),
+        Case(S, "ReportLookups", "unknown namespace", "NOT_FOUND",
+             lambda x: x.c.ReportLookupsRequest(namespace_name="nope",
+                                                key_space_fingerprint=x.fp)),
+        Case(S, "ReportLookups", "wrong fingerprint", "FAILED_PRECONDITION",
+             lambda x: x.c.ReportLookupsRequest(namespace_name=x.ns,
+                                                key_space_fingerprint="other")),
+        Case(S, "ReportLookups", "episode id with a control character", "INVALID_ARGUMENT",
+             lambda x: x.c.ReportLookupsRequest(
+                 namespace_name=x.ns, key_space_fingerprint=x.fp,
+                 lookups=[x.c.ReportedLookup(step=x.c.EpisodeStep(
+                     episode_id="ep\x01", robot_id="arm-1"))])),
+        Case(S, "ReportLookups", "65,537 lookups", "RESOURCE_EXHAUSTED",
+             lambda x: x.c.ReportLookupsRequest(
+                 namespace_name=x.ns, key_space_fingerprint=x.fp,
+                 lookups=[x.c.ReportedLookup()] * 65537)),
     ]
 
 

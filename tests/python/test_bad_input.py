@@ -109,6 +109,9 @@ def test_bad_input_gets_its_code_and_reaches_nothing(services, case):
     model_before, store_before = services.model_calls(), services.store_state()
     try:
         answer = getattr(stub, case.rpc)(request, timeout=10)
+        if case.streaming:
+            stream, answer = answer, next(answer)
+            stream.cancel()
         code = "OK"
     except grpc.RpcError as e:
         answer, code = None, e.code().name

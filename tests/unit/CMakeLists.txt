@@ -6,6 +6,7 @@ ac_add_test(sqlite_provenance_test SOURCES sqlite_provenance_test.cc LIBS ac_cac
 ac_add_test(sqlite_checksum_test SOURCES sqlite_checksum_test.cc LIBS ac_cache)
 ac_add_test(cache_test SOURCES cache_test.cc LIBS ac_cache)
 ac_add_test(cache_episodes_test SOURCES cache_episodes_test.cc LIBS ac_cache)
+ac_add_test(cache_replica_test SOURCES cache_replica_test.cc LIBS ac_cache)
 ac_add_test(cache_provenance_test SOURCES cache_provenance_test.cc LIBS ac_cache)
 ac_add_test(key_projection_test SOURCES key_projection_test.cc LIBS ac_engine)
 ac_add_test(flow_sampler_test SOURCES flow_sampler_test.cc LIBS ac_engine)

@@ -5,9 +5,11 @@
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
 #include "actioncache/cache_grpc/proto_convert.h"
+#include "actioncache/cache_grpc/replica_convert.h"
 #include "actioncache/common/status_macros.h"
 #include "actioncache/rpc/status.h"
 #include "actioncache/rpc/tensor_codec.h"
+#include "watch_reactor.h"
 
 namespace actioncache::cache_grpc {
 namespace {
@@ -21,23 +23,34 @@ absl::StatusOr<std::vector<float>> DecodeKey(const v1::Tensor& key,
   return rpc::DecodeFloat32("key", key, KeyShape(info));
 }
 
+constexpr int kMaxReportedLookups = 65536;
+
+// A WatchNamespace refused before it began: finished at once.
+class RefusedWatch final
+    : public grpc::ServerWriteReactor<v1::NamespaceChanges> {
+ public:
+  void OnDone() override { delete this; }
+};
+
 }  // namespace
 
 CacheServiceImpl::CacheServiceImpl(const CacheServiceOptions& options)
     : options_(options),
-      pool_(std::make_unique<ThreadPool>(std::max(1, options.io_threads))) {}
+      pool_(std::make_unique<ThreadPool>(std::max(1, options.io_threads))),
+      watches_(std::make_unique<WatchCount>()) {}
 
-CacheServiceImpl::~CacheServiceImpl() = default;
+CacheServiceImpl::~CacheServiceImpl() {
+  // Each stream's thread notices the drain or the shutdown within a second.
+  draining_.store(true);
+  watches_->AwaitNone(absl::Seconds(30));
+}
 
 void CacheServiceImpl::SetCache(cache::Cache* cache) { cache_.store(cache); }
 
 void CacheServiceImpl::StartDraining() { draining_.store(true); }
 
-absl::Status CacheServiceImpl::Run(grpc::CallbackServerContext* ctx,
-                                   Access access, const Handler& fn) {
-  if (access == Access::kCreate) {
-    access = options_.admin_creates_namespaces ? Access::kAdmin : Access::kData;
-  }
+absl::Status CacheServiceImpl::Admit(grpc::CallbackServerContext* ctx,
+                                     Access access) {
   if (options_.auth) {
     RETURN_IF_ERROR((access == Access::kAdmin
                          ? options_.auth->Authorize(*ctx, {})
@@ -45,12 +58,21 @@ absl::Status CacheServiceImpl::Run(grpc::CallbackServerContext* ctx,
                                *ctx, {rpc::Role::kPolicyServer}))
                         .status());
   }
+  if (draining_.load()) {
+    return absl::UnavailableError("cache service is shutting down");
+  }
+  return absl::OkStatus();
+}
+
+absl::Status CacheServiceImpl::Run(grpc::CallbackServerContext* ctx,
+                                   Access access, const Handler& fn) {
+  if (access == Access::kCreate) {
+    access = options_.admin_creates_namespaces ? Access::kAdmin : Access::kData;
+  }
+  RETURN_IF_ERROR(Admit(ctx, access));
   cache::Cache* cache = cache_.load();
   if (cache == nullptr) {
     return absl::UnavailableError("cache service is recovering");
-  }
-  if (draining_.load()) {
-    return absl::UnavailableError("cache service is shutting down");
   }
   if (ctx->IsCancelled() ||
       ctx->deadline() < std::chrono::system_clock::now()) {
@@ -302,6 +324,41 @@ grpc::ServerUnaryReactor* CacheServiceImpl::Purge(
     resp->set_purged_entries(static_cast<int64_t>(ids.size()));
     resp->mutable_entry_ids()->Assign(ids.begin(), ids.end());
     return absl::OkStatus();
+  });
+}
+
+grpc::ServerWriteReactor<v1::NamespaceChanges>* CacheServiceImpl::WatchNamespace(
+    grpc::CallbackServerContext* ctx, const v1::WatchNamespaceRequest* req) {
+  cache::Cache* cache = cache_.load();
+  absl::Status admitted = Admit(ctx, Access::kData);
+  if (admitted.ok() && cache == nullptr) {
+    admitted = absl::UnavailableError("cache service is recovering");
+  }
+  if (!admitted.ok()) {
+    auto* refused = new RefusedWatch();
+    refused->Finish(rpc::ToGrpcStatus(admitted));
+    return refused;
+  }
+  return new WatchReactor(
+      *req, cache, [this, ctx] { return Admit(ctx, Access::kData); },
+      watches_.get());
+}
+
+grpc::ServerUnaryReactor* CacheServiceImpl::ReportLookups(
+    grpc::CallbackServerContext* ctx, const v1::ReportLookupsRequest* req,
+    v1::ReportLookupsResponse*) {
+  return Inline(ctx, Access::kData, [req](cache::Cache& c) -> absl::Status {
+    if (req->lookups_size() > kMaxReportedLookups) {
+      return absl::ResourceExhaustedError(absl::StrCat(
+          "ReportLookups takes at most ", kMaxReportedLookups, " lookups"));
+    }
+    std::vector<cache::ReportedLookup> lookups;
+    lookups.reserve(req->lookups_size());
+    for (const v1::ReportedLookup& l : req->lookups()) {
+      lookups.push_back(FromProto(l));
+    }
+    return c.ReportLookups(req->namespace_name(), req->key_space_fingerprint(),
+                           lookups);
   });
 }
 

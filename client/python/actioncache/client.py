@@ -90,6 +90,8 @@ class Prediction:
         c = r.cache
         self.hit, self.similarity, self.nfe = c.hit, c.similarity, c.nfe
         self.staged, self.fallback, self.entry_id = c.staged, c.fallback, c.entry_id
+        # With a near cache: how stale its answer may be (0: current).
+        self.replica_staleness_ms = c.replica_staleness_ms
         t = r.timing
         self.timing = {f: getattr(t, f) for f in (
             "encode_us", "key_projection_us", "lookup_us", "action_head_us",

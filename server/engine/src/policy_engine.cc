@@ -410,6 +410,9 @@ void PolicyEngineImpl::RunBatch(std::vector<Pending>& batch) {
     out.cache.similarity = plans[i].use_cache ? plans[i].lookup.similarity : -1;
     out.cache.entry_id = plans[i].use_cache ? plans[i].lookup.entry_id : 0;
     out.cache.t_hit = plans[i].use_cache ? plans[i].lookup.t_hit : 0;
+    if (plans[i].use_cache) {
+      out.cache.replica_staleness = plans[i].lookup.replica_staleness;
+    }
     out.cache.nfe = r.nfe;
     out.cache.fallback = fallback && !p.in.options.bypass_cache;
     out.cache.staged = !reqs[i].capture_steps.empty();

@@ -32,6 +32,8 @@ void ToProto(const engine::PredictOutput& out, const engine::ModelInfo& m,
   c->set_staged(out.cache.staged);
   c->set_fallback(out.cache.fallback);
   c->set_t_hit(out.cache.t_hit);
+  c->set_replica_staleness_ms(
+      absl::ToInt64Milliseconds(out.cache.replica_staleness));
   v1::Timing* t = resp->mutable_timing();
   t->set_encode_us(out.timing.encode_us);
   t->set_key_projection_us(out.timing.key_projection_us);

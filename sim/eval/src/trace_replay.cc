@@ -1,6 +1,8 @@
 #include "actioncache/eval/trace_replay.h"
 
 #include <algorithm>
+#include <deque>
+#include <iterator>
 #include <limits>
 #include <map>
 #include <memory>
@@ -104,8 +106,16 @@ ReplayResult Replay(const std::vector<TraceEvent>& trace, int key_dim,
   }
   EntryId next_id = 1;
   const float zero = 0;
+  std::deque<std::pair<int64_t, EntryId>> reported;  // (due, entry) touches
   for (size_t t = 0; t < trace.size(); ++t) {
     const int64_t now = static_cast<int64_t>(t);
+    while (!reported.empty() && reported.front().first <= now) {
+      // An entry evicted before its report arrived is no longer tracked.
+      if (policy && index.Contains(reported.front().second)) {
+        policy->Touch(reported.front().second);
+      }
+      reported.pop_front();
+    }
     if (trace[t].kind == TraceEvent::kLookup) {
       ++r.lookups;
       const std::vector<float> q = Unit(trace[t].keys[0]);
@@ -113,7 +123,8 @@ ReplayResult Replay(const std::vector<TraceEvent>& trace, int key_dim,
       if (!m || m->similarity < o.t_hit) continue;
       ++r.hits;
       r.hit_similarity_sum += m->similarity;
-      if (policy) policy->Touch(m->id);
+      if (policy && o.touch_delay == 0) policy->Touch(m->id);
+      if (policy && o.touch_delay > 0) reported.push_back({now + o.touch_delay, m->id});
       if (belady) belady->Refresh(m->id, now);
       continue;
     }
@@ -131,9 +142,30 @@ ReplayResult Replay(const std::vector<TraceEvent>& trace, int key_dim,
       if (belady) belady->Erase(victim);
       index.Remove(victim);
       ++r.evictions;
+      r.victims.push_back(victim);
     }
   }
+  for (size_t slot = 0; slot < index.size(); ++slot) {
+    r.final_entries.push_back(index.IdAt(slot));
+  }
+  std::sort(r.final_entries.begin(), r.final_entries.end());
   return r;
+}
+
+ReplayAgreement Compare(const ReplayResult& a, const ReplayResult& b) {
+  ReplayAgreement g;
+  const size_t n = std::min(a.victims.size(), b.victims.size());
+  size_t same = 0;
+  for (size_t i = 0; i < n; ++i) same += a.victims[i] == b.victims[i] ? 1 : 0;
+  const size_t most = std::max(a.victims.size(), b.victims.size());
+  g.same_victims = most ? double(same) / most : 1.0;
+  std::vector<EntryId> both;
+  std::set_intersection(a.final_entries.begin(), a.final_entries.end(),
+                        b.final_entries.begin(), b.final_entries.end(),
+                        std::back_inserter(both));
+  const size_t kept = std::max(a.final_entries.size(), b.final_entries.size());
+  g.same_final_entries = kept ? double(both.size()) / kept : 1.0;
+  return g;
 }
 
 }  // namespace actioncache::eval

@@ -131,6 +131,23 @@ absl::Status MainStudy(const ExperimentOptions& o, Runner& run,
   return absl::OkStatus();
 }
 
+// N_hit = 1 and 0 again, on a server whose near cache answers lookups.
+absl::Status NearCacheRows(const ExperimentOptions& o, Services& s, Runner& run,
+                           ExperimentResults& r) {
+  if (!o.near_cache_rows) return absl::OkStatus();
+  std::vector<std::string> flags = ServerFlags(o, o.model, "outputs", o.capacity);
+  flags.push_back("--cache_mode=near");
+  RETURN_IF_ERROR(s.StartPolicyServer("near", flags));
+  for (int n_hit : {1, 0}) {
+    ASSIGN_OR_RETURN(
+        Measured m,
+        run.Measure(absl::StrCat("ActionCache N_hit=", n_hit, ", near cache"),
+                    "near", CacheOptions(o.t_hit, n_hit)));
+    r.table1.push_back(m);
+  }
+  return s.StopPolicyServer("near");
+}
+
 absl::Status InputsStudy(const ExperimentOptions& o, Services& s, Runner& run,
                          ExperimentResults& r) {
   if (o.inputs_model.empty()) return absl::OkStatus();
@@ -204,6 +221,7 @@ absl::StatusOr<ExperimentResults> RunExperiment(const ExperimentOptions& o,
   ASSIGN_OR_RETURN(r.prefill, run.Prefill("main"));
   RETURN_IF_ERROR(MainStudy(o, run, r));
   RETURN_IF_ERROR(s->StopPolicyServer("nfe1"));
+  RETURN_IF_ERROR(NearCacheRows(o, *s, run, r));
   RETURN_IF_ERROR(InputsStudy(o, *s, run, r));
   RETURN_IF_ERROR(CapacityStudy(o, *s, run, r));
   RETURN_IF_ERROR(s->StopAll());

@@ -6,6 +6,27 @@
 #include "actioncache/eval/trace_file.h"
 
 namespace actioncache::experiment {
+namespace {
+
+absl::Status NearReplay(const ExperimentOptions& o,
+                        const std::vector<eval::TraceEvent>& events, int dim,
+                        ExperimentResults& r) {
+  ASSIGN_OR_RETURN(const cache::PolicyKind live, cache::ParsePolicyName(o.policy));
+  eval::ReplayOptions ro;
+  ro.capacity = o.replay_capacity;
+  ro.t_hit = o.t_hit;
+  ro.policy = live;
+  const eval::ReplayResult immediate = eval::Replay(events, dim, ro);
+  for (int64_t delay : {0, 10, 100, 1000}) {
+    ro.touch_delay = delay;
+    eval::ReplayResult late = delay == 0 ? immediate : eval::Replay(events, dim, ro);
+    const eval::ReplayAgreement g = eval::Compare(immediate, late);
+    r.near_replay.push_back({delay, std::move(late), g});
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
 
 absl::Status ReplayStudy(const ExperimentOptions& o, const std::string& trace,
                          const std::string& ns, ExperimentResults& r) {
@@ -30,7 +51,7 @@ absl::Status ReplayStudy(const ExperimentOptions& o, const std::string& trace,
       r.replay.push_back({name, t, eval::Replay(events, dim, ro)});
     }
   }
-  return absl::OkStatus();
+  return NearReplay(o, events, dim, r);
 }
 
 }  // namespace actioncache::experiment

@@ -122,6 +122,12 @@ absl::Status WriteReports(const ExperimentResults& r, const std::string& dir) {
       "reference, not a bound.\n\n![replay](replay.png)\n\n",
       r.options.replay_capacity, r.replay_lookups, r.replay_commits));
   RETURN_IF_ERROR(WriteTable(dir, "replay", ReplayTable(r), md));
+  absl::StrAppend(&md,
+      "A near cache reports its hits in batches, so they reach the "
+      "replacement policy late. The same traffic replayed with the live "
+      "policy, each hit applied a number of trace events after it "
+      "happened, against every hit at once:\n\n");
+  RETURN_IF_ERROR(WriteTable(dir, "near_cache_replay", NearReplayTable(r), md));
   absl::StrAppend(&md, "## T_hit and key source\n\n![sweep](t_hit_sweep.png)\n\n");
   RETURN_IF_ERROR(WriteTable(dir, "t_hit_sweep", SweepTable(r), md));
   absl::StrAppend(&md, "## Cache size\n\n![capacity](capacity_sweep.png)\n\n");

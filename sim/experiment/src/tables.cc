@@ -91,6 +91,20 @@ Table ReplayTable(const ExperimentResults& r) {
   return t;
 }
 
+Table NearReplayTable(const ExperimentResults& r) {
+  Table t({"policy", "C", "T_hit", "hit reaches the policy after (events)",
+           "hit rate %", "evictions", "same victims %", "same entries kept %"});
+  for (const NearReplayRow& row : r.near_replay) {
+    AddRow(t, {r.options.policy, std::to_string(r.options.replay_capacity),
+               Fixed(r.options.t_hit, 2), std::to_string(row.delay),
+               Fixed(100 * row.result.hit_rate(), 1),
+               std::to_string(row.result.evictions),
+               Fixed(100 * row.vs_immediate.same_victims, 1),
+               Fixed(100 * row.vs_immediate.same_final_entries, 1)});
+  }
+  return t;
+}
+
 Table SweepTable(const ExperimentResults& r) {
   Table t({"keys", "T_hit", "SR %", "hit rate %", "top-1 sim"});
   for (const auto& [name, sweep] :

@@ -35,6 +35,7 @@
 #include "absl/strings/string_view.h"
 #include "absl/time/time.h"
 #include "absl/types/span.h"
+#include "actioncache/cache/replica.h"
 #include "actioncache/cache/store.h"
 #include "actioncache/cache/types.h"
 #include "actioncache/common/clock.h"
@@ -96,6 +97,23 @@ class Cache {
   // policy. Returns their ids. INVALID_ARGUMENT for an empty filter.
   virtual absl::StatusOr<std::vector<EntryId>> Purge(
       absl::string_view ns, const PurgeFilter& filter) = 0;
+
+  // ---- Read replicas (replica.h) ----
+  // The changes of `ns` after `after` (at most `max_changes`), or a
+  // snapshot and the changes after it when `after` cannot be continued.
+  // With nothing new, waits up to `wait` for a change and then returns an
+  // empty batch at the same cursor. UNIMPLEMENTED where not supported.
+  virtual absl::StatusOr<ChangeBatch> ReadChanges(absl::string_view ns,
+                                                  absl::string_view fingerprint,
+                                                  const ChangeCursor& after,
+                                                  int max_changes,
+                                                  absl::Duration wait);
+  // Applies lookups a replica answered as if the cache had answered them:
+  // policy metadata of hits (unless read-only), hit and miss counters,
+  // and the tagged episodes' steps (which also keep them from expiring).
+  virtual absl::Status ReportLookups(absl::string_view ns,
+                                     absl::string_view fingerprint,
+                                     const std::vector<ReportedLookup>& lookups);
 };
 
 // Options of the embedded (local) cache.

@@ -82,6 +82,9 @@ struct LookupResult {
   // With LookupOptions::steps: the step's episode is open and owned by
   // its robot, so a chunk made for it may be staged.
   bool episode_open = false;
+  // Answered by a read replica (a near cache): how stale its view may be,
+  // 0 while it follows the service. Always 0 from the service itself.
+  absl::Duration replica_staleness;
 };
 
 struct StagedEntry {

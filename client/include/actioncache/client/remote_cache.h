@@ -11,7 +11,7 @@
 // retried with backoff inside the same deadline; every CacheService RPC
 // is safe to retry (Stage replaces by step, Commit/Abort replay their
 // first answer, CreateNamespace is idempotent for the same config), except
-// DropNamespace, which is never retried.
+// DropNamespace and ReportLookups, which are never retried.
 //
 // Thread-safety: safe to call from any number of threads concurrently.
 #ifndef ACTIONCACHE_CLIENT_REMOTE_CACHE_H_

@@ -31,6 +31,8 @@ class ServerProcess {
   absl::Status Start(int port = 0);
   // Sends `sig`; returns the exit status (128 + signal if killed).
   absl::StatusOr<int> Stop(int sig);
+  // Sends `sig` and returns at once (SIGSTOP, SIGCONT).
+  absl::Status Signal(int sig);
 
   int port() const { return port_; }
   std::string target() const;

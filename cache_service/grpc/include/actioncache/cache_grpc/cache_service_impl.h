@@ -31,6 +31,8 @@
 
 namespace actioncache::cache_grpc {
 
+class WatchCount;
+
 struct CacheServiceOptions {
   // Workers for calls that wait on the store (Commit, Abort and namespace
   // changes). More lets more episodes commit concurrently; the
@@ -112,6 +114,12 @@ class CacheServiceImpl final : public v1::CacheService::CallbackService {
   grpc::ServerUnaryReactor* Purge(grpc::CallbackServerContext* ctx,
                                   const v1::PurgeRequest* req,
                                   v1::PurgeResponse* resp) override;
+  grpc::ServerWriteReactor<v1::NamespaceChanges>* WatchNamespace(
+      grpc::CallbackServerContext* ctx,
+      const v1::WatchNamespaceRequest* req) override;
+  grpc::ServerUnaryReactor* ReportLookups(
+      grpc::CallbackServerContext* ctx, const v1::ReportLookupsRequest* req,
+      v1::ReportLookupsResponse* resp) override;
 
  private:
   using Handler = std::function<absl::Status(cache::Cache&)>;
@@ -125,11 +133,14 @@ class CacheServiceImpl final : public v1::CacheService::CallbackService {
                                     Access access, Handler fn);
   absl::Status Run(grpc::CallbackServerContext* ctx, Access access,
                    const Handler& fn);
+  // OK while `ctx` may go on: authorised for `access`, not draining.
+  absl::Status Admit(grpc::CallbackServerContext* ctx, Access access);
 
   const CacheServiceOptions options_;
   std::atomic<cache::Cache*> cache_{nullptr};
   std::atomic<bool> draining_{false};
   std::unique_ptr<ThreadPool> pool_;
+  std::unique_ptr<WatchCount> watches_;  // WatchNamespace streams running
 };
 
 }  // namespace actioncache::cache_grpc

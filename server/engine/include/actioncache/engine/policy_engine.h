@@ -97,6 +97,7 @@ struct CacheDecision {
   bool staged = false;
   bool fallback = false;
   float t_hit = 0.0f;
+  absl::Duration replica_staleness;  // a near cache's (LookupResult's)
 };
 
 struct Timing {

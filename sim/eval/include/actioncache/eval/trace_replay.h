@@ -39,11 +39,17 @@ struct ReplayOptions {
   // nullopt: Belady (approximate MIN, see above).
   std::optional<cache::PolicyKind> policy = cache::PolicyKind::kLru;
   uint64_t seed = 0;  // Random's generator
+  // A near cache's batched hit reports: a hit reaches the replacement
+  // policy only this many trace events later (0: at once, as when the
+  // cache service answers every lookup itself).
+  int64_t touch_delay = 0;
 };
 
 struct ReplayResult {
   int64_t lookups = 0, hits = 0, inserts = 0, evictions = 0;
   double hit_similarity_sum = 0;
+  std::vector<cache::EntryId> victims;  // in eviction order
+  std::vector<cache::EntryId> final_entries;  // left at the end, sorted
   double hit_rate() const { return lookups ? double(hits) / lookups : 0; }
   double mean_hit_similarity() const {
     return hits ? hit_similarity_sum / hits : 0;
@@ -52,6 +58,15 @@ struct ReplayResult {
 
 ReplayResult Replay(const std::vector<TraceEvent>& trace, int key_dim,
                     const ReplayOptions& options);
+
+// How two replays of one trace agree: the share of evictions that chose
+// the same entry at the same position, and the share of the entries left
+// at the end that both kept.
+struct ReplayAgreement {
+  double same_victims = 0;
+  double same_final_entries = 0;
+};
+ReplayAgreement Compare(const ReplayResult& a, const ReplayResult& b);
 
 }  // namespace actioncache::eval
 

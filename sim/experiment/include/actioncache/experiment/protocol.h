@@ -54,6 +54,10 @@ struct ExperimentOptions {
   int blas_threads = 1;
   // policy_server --prefetch_head, for the same reason.
   bool prefetch_head = true;
+  // Table 1 also measures N_hit = 1 and 0 through a second policy server
+  // whose lookups a near cache answers (--cache_mode=near), beside the
+  // main server's lookups over gRPC, in the same run.
+  bool near_cache_rows = true;
 };
 
 // One condition measured over several noise seeds.
@@ -76,14 +80,28 @@ struct ReplayRow {
   eval::ReplayResult result;
 };
 
+// The same replay with hits reaching the replacement policy `delay` trace
+// events late, as a near cache's batched reports make them, against the
+// replay with every hit at once.
+struct NearReplayRow {
+  int64_t delay = 0;
+  eval::ReplayResult result;
+  eval::ReplayAgreement vs_immediate;
+};
+
 struct ExperimentResults {
   ExperimentOptions options;
   fleet::FleetSummary prefill;        // the outputs-key prefill
-  std::vector<Measured> table1;       // NFE 10, NFE 1, N_hit 2, 1, 0
+  // NFE 10, NFE 1, N_hit 2, 1, 0, then (near_cache_rows) N_hit 1, 0
+  // through the near cache.
+  std::vector<Measured> table1;
   std::vector<SweepPoint> t_sweep_outputs, t_sweep_inputs;  // N_hit = 1
   std::vector<SweepPoint> capacity_sweep;                   // at options.t_hit
   std::vector<ReplayRow> replay;      // at options.replay_capacity
   int64_t replay_lookups = 0, replay_commits = 0;
+  // The live policy at options.t_hit and replay_capacity; the first row
+  // has delay 0.
+  std::vector<NearReplayRow> near_replay;
   double seconds = 0;
 };
 

@@ -1,0 +1,139 @@
+#include "actioncache/client/near_cache.h"
+
+#include <algorithm>
+#include <thread>
+#include <utility>
+
+#include "absl/synchronization/notification.h"
+#include "absl/time/clock.h"
+#include "actioncache/common/status_macros.h"
+#include "near_follower.h"
+#include "near_replica.h"
+
+namespace actioncache::client {
+namespace {
+
+// Thread-safety: the replica and the follower synchronise themselves;
+// held_ (lookups to report) and the counters are guarded by mu_.
+class NearCacheImpl final : public NearCache {
+ public:
+  explicit NearCacheImpl(const NearCacheOptions& o)
+      : NearCache(NewRemoteCache(o.remote)),
+        options_(o),
+        follower_(o, &replica_) {
+    reporter_ = std::thread([this] { ReportLoop(); });
+  }
+
+  ~NearCacheImpl() override {
+    stop_.Notify();
+    reporter_.join();
+    follower_.Stop();
+  }
+
+  absl::StatusOr<cache::LookupResult> Lookup(
+      absl::string_view ns, absl::string_view fingerprint,
+      absl::Span<const float> key, const cache::LookupOptions& o) override {
+    if (!Local(ns, fingerprint)) return inner().Lookup(ns, fingerprint, key, o);
+    ASSIGN_OR_RETURN(std::vector<cache::LookupResult> r, LookupLocal(key, o));
+    return std::move(r[0]);
+  }
+
+  absl::StatusOr<std::vector<cache::LookupResult>> LookupBatch(
+      absl::string_view ns, absl::string_view fingerprint,
+      absl::Span<const float> keys, const cache::LookupOptions& o) override {
+    if (!Local(ns, fingerprint)) {
+      return inner().LookupBatch(ns, fingerprint, keys, o);
+    }
+    return LookupLocal(keys, o);
+  }
+
+  ReplicaStatus status() const override {
+    ReplicaStatus s;
+    const cache::ChangeCursor c = replica_.cursor();
+    s.synced = replica_.synced();
+    s.connected = replica_.connected();
+    s.epoch = c.epoch;
+    s.sequence = c.sequence;
+    s.entries = replica_.entries();
+    s.staleness = replica_.Staleness(absl::Now(), cache::kReplicaHeartbeat);
+    s.snapshots = replica_.snapshots();
+    s.reconnects = follower_.reconnects();
+    absl::MutexLock lock(&mu_);
+    s.lookups_local = lookups_local_;
+    s.reports_sent = reports_sent_;
+    s.reports_dropped = reports_dropped_;
+    return s;
+  }
+
+ private:
+  bool Local(absl::string_view ns, absl::string_view fingerprint) const {
+    return ns == options_.ns && replica_.synced() &&
+           fingerprint == replica_.fingerprint();
+  }
+
+  absl::StatusOr<std::vector<cache::LookupResult>> LookupLocal(
+      absl::Span<const float> keys, const cache::LookupOptions& o) {
+    ASSIGN_OR_RETURN(std::vector<cache::LookupResult> results,
+                     replica_.Lookup(keys, o));
+    const absl::Duration stale =
+        replica_.Staleness(absl::Now(), cache::kReplicaHeartbeat);
+    const bool touch = !o.read_only && !o.prefill;
+    absl::MutexLock lock(&mu_);
+    for (size_t i = 0; i < results.size(); ++i) {
+      results[i].replica_staleness = stale;
+      cache::ReportedLookup r{results[i].hit, results[i].entry_id,
+                              results[i].similarity, touch, {}};
+      if (i < o.steps.size()) r.step = o.steps[i];
+      held_.push_back(std::move(r));
+    }
+    lookups_local_ += static_cast<int64_t>(results.size());
+    const int64_t over = static_cast<int64_t>(held_.size()) - options_.max_held_reports;
+    if (over > 0) {
+      held_.erase(held_.begin(), held_.begin() + over);
+      reports_dropped_ += over;
+    }
+    return results;
+  }
+
+  void ReportLoop() {
+    while (!stop_.WaitForNotificationWithTimeout(options_.report_interval)) {
+      SendReports();
+      follower_.Watchdog(absl::Now());
+    }
+    SendReports();  // what the last interval held
+  }
+
+  void SendReports() {
+    std::vector<cache::ReportedLookup> batch;
+    {
+      absl::MutexLock lock(&mu_);
+      batch.swap(held_);
+    }
+    if (batch.empty()) return;
+    const absl::Status s =
+        inner().ReportLookups(options_.ns, replica_.fingerprint(), batch);
+    absl::MutexLock lock(&mu_);
+    (s.ok() ? reports_sent_ : reports_dropped_) +=
+        static_cast<int64_t>(batch.size());
+  }
+
+  const NearCacheOptions options_;
+  NearReplica replica_;
+  NearFollower follower_;
+  absl::Notification stop_;
+  std::thread reporter_;
+
+  mutable absl::Mutex mu_;
+  std::vector<cache::ReportedLookup> held_ ABSL_GUARDED_BY(mu_);
+  int64_t lookups_local_ ABSL_GUARDED_BY(mu_) = 0;
+  int64_t reports_sent_ ABSL_GUARDED_BY(mu_) = 0;
+  int64_t reports_dropped_ ABSL_GUARDED_BY(mu_) = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<NearCache> NewNearCache(const NearCacheOptions& options) {
+  return std::make_unique<NearCacheImpl>(options);
+}
+
+}  // namespace actioncache::client
