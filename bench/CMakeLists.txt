@@ -4,6 +4,19 @@ if(ACTIONCACHE_BUILD_SERVICES)
   target_link_libraries(cache_lookup_bench PRIVATE ac_cache ac_cache_grpc
     ac_client ac_rpc absl::flags absl::flags_parse absl::flags_usage
     absl::flags_usage_internal)
+  # Peers measured in the same run, each only where it is installed
+  # (libfaiss-dev, libeigen3-dev); the bench builds without them.
+  find_package(OpenMP QUIET)  # Debian's static libfaiss needs its runtime
+  find_package(faiss CONFIG QUIET)
+  if(faiss_FOUND AND OpenMP_CXX_FOUND)
+    target_link_libraries(cache_lookup_bench PRIVATE faiss)
+    target_compile_definitions(cache_lookup_bench PRIVATE AC_BENCH_FAISS)
+  endif()
+  find_package(Eigen3 3.4 CONFIG QUIET)
+  if(Eigen3_FOUND)
+    target_link_libraries(cache_lookup_bench PRIVATE Eigen3::Eigen)
+    target_compile_definitions(cache_lookup_bench PRIVATE AC_BENCH_EIGEN)
+  endif()
 endif()
 
 if(ACTIONCACHE_BUILD_SERVICES)

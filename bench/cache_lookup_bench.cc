@@ -3,16 +3,23 @@
 // networked service, served from this process), p50 and p99.
 //
 //   build/bench/cache_lookup_bench [--queries=3000] [--capacities=3000,10000,30000]
-//       [--batch=8]
+//       [--batch=8] [--index=false] [--clients=8,16,32 --seconds=5]
 //
 // Half the queries are near an entry (hits, value copied back), half are
 // fresh random keys (misses); both scan every entry. With --batch=n each
 // timed call is one LookupBatch of n such keys, as a policy server sends
-// for a batch of n robots.
+// for a batch of n robots. --index also times the bare FlatIndex with each
+// pre-scan and the peers built in (FAISS IndexFlatIP, an Eigen GEMV) on the
+// same keys and queries. --clients runs that many
+// concurrent gRPC clients (each with its own connection, calls back to
+// back, --batch keys per call) against the service at the first capacity
+// and reports keys/s with the p50 / p99 of the calls.
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "absl/flags/flag.h"
@@ -20,10 +27,17 @@
 #include "absl/strings/str_split.h"
 #include "absl/time/clock.h"
 #include "actioncache/cache/cache.h"
+#include "actioncache/cache/flat_index.h"
 #include "actioncache/cache_grpc/cache_service_impl.h"
 #include "actioncache/client/remote_cache.h"
 #include "actioncache/common/splitmix64.h"
 #include "actioncache/rpc/server_runner.h"
+#ifdef AC_BENCH_FAISS
+#include <faiss/IndexFlat.h>
+#endif
+#ifdef AC_BENCH_EIGEN
+#include <Eigen/Dense>
+#endif
 
 ABSL_FLAG(int32_t, queries, 3000, "timed lookups per configuration");
 ABSL_FLAG(int32_t, key_dim, 500, "key dimension d");
@@ -32,6 +46,13 @@ ABSL_FLAG(bool, grpc, true, "also measure over gRPC loopback");
 ABSL_FLAG(int32_t, gap_us, 0,
           "idle time between lookups, as between a robot's control steps");
 ABSL_FLAG(int32_t, batch, 1, "keys per timed call (> 1: one LookupBatch)");
+ABSL_FLAG(bool, index, true,
+          "also time the bare index (fp32 / fp16 / int8 pre-scans) and the "
+          "peers (FAISS IndexFlatIP, Eigen GEMV) on the same keys");
+ABSL_FLAG(std::string, clients, "",
+          "concurrent gRPC client counts to run at the first capacity, e.g. "
+          "8,16,32 (empty: none)");
+ABSL_FLAG(int32_t, seconds, 5, "duration of each --clients run");
 
 namespace {
 
@@ -134,6 +155,205 @@ Percentiles TimeLookups(cache::Cache& cache, const std::string& ns,
   return Summarise(us);
 }
 
+// ---- The bare index and its peers on one set of unit keys and queries.
+
+struct IndexData {
+  int64_t c = 0;
+  int d = 0;
+  std::vector<float> keys;     // c x d, unit rows
+  std::vector<float> queries;  // n x d, unit rows; even ones near a key
+  size_t n() const { return queries.size() / d; }
+};
+
+IndexData MakeIndexData(int64_t c, int d, int n, SplitMix64& rng) {
+  IndexData data{c, d, {}, {}};
+  std::vector<std::vector<float>> keys;
+  for (int64_t i = 0; i < c; ++i) {
+    keys.push_back(RandomKey(rng, d));
+    cache::NormalizeL2(keys.back().data(), d);
+    data.keys.insert(data.keys.end(), keys.back().begin(), keys.back().end());
+  }
+  for (int i = 0; i < n; ++i) {
+    std::vector<float> q = Queries(keys, d, i, 1, rng);
+    cache::NormalizeL2(q.data(), d);
+    data.queries.insert(data.queries.end(), q.begin(), q.end());
+  }
+  return data;
+}
+
+// Times top1(query) -> row over every query (the first tenth is warm-up)
+// and counts answers equal to `want` (when given).
+template <typename Top1>
+Percentiles TimeTop1(const IndexData& data, Top1 top1,
+                     std::vector<int64_t>* rows) {
+  std::vector<double> us;
+  const size_t n = data.n();
+  rows->assign(n, -1);
+  for (size_t i = 0; i < n + n / 10; ++i) {
+    const size_t k = i % n;
+    const absl::Time start = absl::Now();
+    (*rows)[k] = top1(&data.queries[k * data.d]);
+    const double t = absl::ToDoubleMicroseconds(absl::Now() - start);
+    if (i >= n / 10) us.push_back(t);
+  }
+  return Summarise(us);
+}
+
+void PrintIndexRow(const char* name, int64_t c, size_t key_bytes,
+                   const Percentiles& p, const std::vector<int64_t>& rows,
+                   const std::vector<int64_t>& want) {
+  size_t same = 0;
+  for (size_t i = 0; i < rows.size(); ++i) same += rows[i] == want[i];
+  std::printf("| %s | %lld | %zu | %.1f | %.1f | %.1f | %zu / %zu |\n", name,
+              static_cast<long long>(c), key_bytes, p.p50, p.p99, p.mean,
+              same, rows.size());
+}
+
+// Our index with one pre-scan; rows are slots (= insertion order here).
+Percentiles TimeFlatIndex(const IndexData& data, cache::FlatIndex::PreScan p,
+                          std::vector<int64_t>* rows, size_t* key_bytes) {
+  cache::FlatIndex index(data.d, 300, p);
+  if (index.prescan() != p) return {};
+  const std::vector<float> value(300, 0.5f);
+  index.Reserve(data.c);
+  for (int64_t i = 0; i < data.c; ++i) {
+    index.Add(i, &data.keys[i * data.d], value.data());
+  }
+  *key_bytes = index.BytesPerEntry() - sizeof(float) * 300;
+  return TimeTop1(data, [&](const float* q) {
+    return static_cast<int64_t>(index.TopOne(q)->slot);
+  }, rows);
+}
+
+#ifdef AC_BENCH_FAISS
+void FaissRow(const IndexData& data, const std::vector<int64_t>& want) {
+  faiss::IndexFlatIP index(data.d);
+  index.add(data.c, data.keys.data());
+  std::vector<int64_t> rows;
+  const Percentiles p = TimeTop1(data, [&](const float* q) {
+    float dist = 0;
+    faiss::Index::idx_t label = -1;
+    index.search(1, q, 1, &dist, &label);
+    return static_cast<int64_t>(label);
+  }, &rows);
+  PrintIndexRow("FAISS IndexFlatIP", data.c, sizeof(float) * data.d, p, rows,
+                want);
+}
+#endif
+
+#ifdef AC_BENCH_EIGEN
+void EigenRow(const IndexData& data, const std::vector<int64_t>& want) {
+  using RowMajor =
+      Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  const RowMajor keys = Eigen::Map<const RowMajor>(data.keys.data(), data.c,
+                                                   data.d);
+  Eigen::VectorXf scores(data.c);
+  std::vector<int64_t> rows;
+  const Percentiles p = TimeTop1(data, [&](const float* q) {
+    scores.noalias() = keys * Eigen::Map<const Eigen::VectorXf>(q, data.d);
+    Eigen::Index best = 0;
+    scores.maxCoeff(&best);
+    return static_cast<int64_t>(best);
+  }, &rows);
+  PrintIndexRow("Eigen GEMV + argmax", data.c, sizeof(float) * data.d, p,
+                rows, want);
+}
+#endif
+
+// The pre-scans and the peers at capacity c; "same" counts answers equal
+// to the plain fp32 scan's.
+void IndexRows(int64_t c, int d, int n, SplitMix64& rng) {
+  const IndexData data = MakeIndexData(c, d, n, rng);
+  using P = cache::FlatIndex::PreScan;
+  std::vector<int64_t> want, rows;
+  size_t bytes = 0;
+  Percentiles p = TimeFlatIndex(data, P::kNone, &want, &bytes);
+  PrintIndexRow("FlatIndex, fp32 scan", c, bytes, p, want, want);
+  for (auto [prescan, name] :
+       {std::pair{P::kHalf, "FlatIndex, fp16 pre-scan"},
+        std::pair{P::kInt8, "FlatIndex, int8 pre-scan"}}) {
+    p = TimeFlatIndex(data, prescan, &rows, &bytes);
+    if (!rows.empty()) PrintIndexRow(name, c, bytes, p, rows, want);
+  }
+#ifdef AC_BENCH_FAISS
+  FaissRow(data, want);
+#endif
+#ifdef AC_BENCH_EIGEN
+  EigenRow(data, want);
+#endif
+  std::fflush(stdout);
+}
+
+// ---- Concurrent clients against the gRPC service.
+
+struct ClientLog {
+  std::vector<double> us;
+  int64_t errors = 0;
+};
+
+// One client: lookups back to back until `stop`, over its own connection.
+void ClientLoop(int port, int index, const std::string& ns,
+                const std::vector<std::vector<float>>& keys, int d,
+                const std::atomic<bool>& stop, ClientLog* log) {
+  actioncache::client::RemoteCacheOptions ro;
+  ro.channel.target = "127.0.0.1:" + std::to_string(port);
+  // Distinct channel arguments give each client its own subchannel, so its
+  // own TCP connection, as separate robots have.
+  ro.channel.keepalive = absl::Seconds(20) + absl::Milliseconds(index);
+  ro.lookup_timeout = absl::Seconds(5);
+  auto remote = actioncache::client::NewRemoteCache(ro);
+  SplitMix64 rng(7000 + index);
+  const int batch = std::max(1, absl::GetFlag(FLAGS_batch));
+  std::vector<std::vector<float>> queries;
+  for (int i = 0; i < 64; ++i) {
+    queries.push_back(Queries(keys, d, i, batch, rng));
+  }
+  remote->LookupBatch(ns, kFp, queries[0], {}).IgnoreError();  // connect
+  for (size_t i = 0; !stop.load(std::memory_order_relaxed); ++i) {
+    const std::vector<float>& q = queries[i % 64];
+    const absl::Time start = absl::Now();
+    const bool ok = batch == 1 ? remote->Lookup(ns, kFp, q, {}).ok()
+                               : remote->LookupBatch(ns, kFp, q, {}).ok();
+    log->us.push_back(absl::ToDoubleMicroseconds(absl::Now() - start));
+    log->errors += !ok;
+  }
+}
+
+void ClientRows(int port, const std::string& ns, int64_t c,
+                const std::vector<std::vector<float>>& keys, int d) {
+  const int seconds = absl::GetFlag(FLAGS_seconds);
+  const int batch = std::max(1, absl::GetFlag(FLAGS_batch));
+  std::printf("\n| clients | keys per call | C | keys/s | p50 (us) | p99 (us) "
+              "| errors |\n");
+  std::printf("|---:|---:|---:|---:|---:|---:|---:|\n");
+  for (absl::string_view text :
+       absl::StrSplit(absl::GetFlag(FLAGS_clients), ',')) {
+    const int clients = std::stoi(std::string(text));
+    std::vector<ClientLog> logs(clients);
+    std::atomic<bool> stop{false};
+    std::vector<std::thread> threads;
+    for (int i = 0; i < clients; ++i) {
+      threads.emplace_back(ClientLoop, port, i, std::cref(ns), std::cref(keys),
+                           d, std::cref(stop), &logs[i]);
+    }
+    absl::SleepFor(absl::Seconds(seconds));
+    stop = true;
+    for (std::thread& t : threads) t.join();
+    std::vector<double> all;
+    int64_t errors = 0;
+    for (ClientLog& log : logs) {
+      all.insert(all.end(), log.us.begin(), log.us.end());
+      errors += log.errors;
+    }
+    const Percentiles p = Summarise(all);
+    std::printf("| %d | %d | %lld | %.0f | %.1f | %.1f | %lld |\n", clients,
+                batch, static_cast<long long>(c),
+                static_cast<double>(all.size()) * batch / seconds, p.p50,
+                p.p99, static_cast<long long>(errors));
+    std::fflush(stdout);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -167,11 +387,19 @@ int main(int argc, char** argv) {
   std::printf("| mode | C | d | p50 (us) | p99 (us) | mean (us) | hit rate |\n");
   std::printf("|---|---:|---:|---:|---:|---:|---:|\n");
   SplitMix64 rng(2024);
+  std::vector<std::vector<float>> first_keys;
+  std::string first_ns;
+  int64_t first_c = 0;
   for (absl::string_view c_text :
        absl::StrSplit(absl::GetFlag(FLAGS_capacities), ',')) {
     const int64_t c = std::stoll(std::string(c_text));
     const std::string ns = "bench-" + std::to_string(c);
     const auto keys = Fill(**local, ns, c, d, rng);
+    if (first_ns.empty()) {
+      first_keys = keys;
+      first_ns = ns;
+      first_c = c;
+    }
     double hit_rate = 0;
     Percentiles p = TimeLookups(**local, ns, keys, d, n, rng, &hit_rate);
     std::printf("| in-process | %lld | %d | %.1f | %.1f | %.1f | %.2f |\n",
@@ -195,6 +423,18 @@ int main(int argc, char** argv) {
     const Percentiles p = Summarise(us);
     std::printf("| gRPC floor (GetNamespace) | - | - | %.1f | %.1f | %.1f | - |\n",
                 p.p50, p.p99, p.mean);
+  }
+  if (absl::GetFlag(FLAGS_index)) {
+    std::printf("\n| index | C | bytes / entry, less the value | p50 (us) | "
+                "p99 (us) | mean (us) | same top-1 as fp32 |\n");
+    std::printf("|---|---:|---:|---:|---:|---:|---:|\n");
+    for (absl::string_view c_text :
+         absl::StrSplit(absl::GetFlag(FLAGS_capacities), ',')) {
+      IndexRows(std::stoll(std::string(c_text)), d, n, rng);
+    }
+  }
+  if (runner && !absl::GetFlag(FLAGS_clients).empty()) {
+    ClientRows(runner->port(), first_ns, first_c, first_keys, d);
   }
   service.StartDraining();
   if (runner) runner->Drain();

@@ -8,7 +8,8 @@
 #      beside AOTInductor, at 1, 8 and 32 robots;
 #   3. builds the engine alone against the torch's LibTorch and runs
 #      engine_bench on cuda:0: full NFE, hits at N_hit 1 and 0, the key
-#      projection on the GPU, 1, 8 and 32 robots, for both files.
+#      projection on the GPU, 1, 8 and 32 robots, for both files and for
+#      the committed demo policy (models/demo_policy.pt).
 # Every step writes its output under OUT (default gpu_check/) and a failed
 # step does not stop the later ones; summary.md collects them.
 #
@@ -72,5 +73,7 @@ if [ -x "$BUILD/bench/engine_bench" ]; then
     --device="$DEVICE" --repeats=50 --batches=1,8,32
   [ -f "$PT2" ] && step engine_aoti 300 "$BUILD/bench/engine_bench" \
     --model="$PT2" --device="$DEVICE" --repeats=50 --batches=1,8,32
+  step engine_demo_policy 300 "$BUILD/bench/engine_bench" \
+    --model=models/demo_policy.pt --device="$DEVICE" --repeats=50 --batches=1,8,32
 fi
 cat "$OUT/summary.md"

@@ -27,7 +27,7 @@ PACKAGES=(
   build-essential cmake ninja-build pkg-config git ca-certificates
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libabsl-dev libspdlog-dev libfmt-dev libsqlite3-dev sqlite3
-  libgtest-dev
+  libgtest-dev libfaiss-dev libeigen3-dev
   libcpp-httplib-dev zlib1g-dev libssl-dev prometheus-cpp-dev
   libtorch-dev libopenblas0-pthread python3-torch libjpeg62-turbo-dev
   libsentencepiece-dev sentencepiece python3-sentencepiece

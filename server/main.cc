@@ -74,6 +74,10 @@ ABSL_FLAG(int32_t, key_dim, 500, "key dimension d");
 ABSL_FLAG(double, density, 0.01,
           "projection density p: share of non-zero weights, in (0, 1]");
 ABSL_FLAG(uint64_t, projection_seed, 0, "projection seed");
+ABSL_FLAG(int32_t, projection_threads, 1,
+          "threads one key projection uses, in 1..256; only projections "
+          "with at least 2^20 non-zeros (e.g. D in the millions) use more "
+          "than the caller's");
 ABSL_FLAG(double, t_hit, 0.85,
           "T_hit of namespaces this server creates; a Predict without t_hit "
           "uses its namespace's default");
@@ -126,6 +130,7 @@ absl::StatusOr<engine::EngineOptions> EngineOptionsFromFlags() {
   o.key_dim = absl::GetFlag(FLAGS_key_dim);
   o.density = absl::GetFlag(FLAGS_density);
   o.projection_seed = absl::GetFlag(FLAGS_projection_seed);
+  o.projection_threads = absl::GetFlag(FLAGS_projection_threads);
   o.default_t_hit = static_cast<float>(absl::GetFlag(FLAGS_t_hit));
   o.default_n_hit = absl::GetFlag(FLAGS_n_hit);
   o.stage_wait = absl::Milliseconds(absl::GetFlag(FLAGS_stage_wait_ms));

@@ -5,21 +5,45 @@
 #include <cstring>
 
 #include "half_scan.h"
+#include "int8_scan.h"
 #include "scan_kernels.h"
 
 namespace actioncache::cache {
+namespace {
 
-FlatIndex::FlatIndex(int dim, int64_t value_size)
+// The requested pre-scan, or the next one down that the CPU has. Int8 is
+// the default: it reads a quarter of fp32's bytes and is faster than fp16
+// at every C measured (docs/PERFORMANCE.md, "Cache lookup").
+FlatIndex::PreScan Resolve(FlatIndex::PreScan want) {
+  using P = FlatIndex::PreScan;
+  if ((want == P::kAuto || want == P::kInt8) && Int8ScanSupported()) {
+    return P::kInt8;
+  }
+  if (want != P::kNone && HalfScanSupported()) return P::kHalf;
+  return P::kNone;
+}
+
+}  // namespace
+
+FlatIndex::FlatIndex(int dim, int64_t value_size, PreScan prescan)
     : dim_(dim),
       value_size_(value_size),
-      use_half_(HalfScanSupported()),
-      half_stride_(HalfStride(dim)) {}
+      prescan_(Resolve(prescan)),
+      use_half_(prescan_ == PreScan::kHalf),
+      half_stride_(HalfStride(dim)),
+      int8_stride_(Int8Stride(dim)) {}
 
 void FlatIndex::Reserve(size_t slots) {
   keys_.reserve(slots * dim_);
   if (use_half_) {
     keys_half_.reserve(slots * half_stride_);
     half_error_.reserve(slots);
+  }
+  if (prescan_ == PreScan::kInt8) {
+    keys_int8_.reserve(slots * int8_stride_);
+    int8_scale_.reserve(slots);
+    int8_error_.reserve(slots);
+    int8_norm_.reserve(slots);
   }
   values_.reserve(slots * value_size_);
   ids_.reserve(slots);
@@ -36,6 +60,7 @@ void FlatIndex::Add(EntryId id, const float* key, const float* value) {
     keys_half_.resize(base + half_stride_, 0);
     half_error_.push_back(ToHalf(key, dim_, &keys_half_[base]));
   }
+  if (prescan_ == PreScan::kInt8) AddInt8(key);
 }
 
 bool FlatIndex::Remove(EntryId id) {
@@ -57,12 +82,14 @@ bool FlatIndex::Remove(EntryId id) {
                   sizeof(uint16_t) * half_stride_);
       half_error_[hole] = half_error_[last];
     }
+    if (prescan_ == PreScan::kInt8) MoveInt8(last, hole);
   }
   ids_.pop_back();
   if (use_half_) {
     keys_half_.resize(last * half_stride_);
     half_error_.pop_back();
   }
+  if (prescan_ == PreScan::kInt8) PopInt8();
   keys_.resize(last * dim_);
   values_.resize(last * value_size_);
   return true;
@@ -70,7 +97,15 @@ bool FlatIndex::Remove(EntryId id) {
 
 std::optional<FlatIndex::Match> FlatIndex::TopOne(const float* query) const {
   if (ids_.empty()) return std::nullopt;
-  return use_half_ ? TopOneHalf(query) : TopOneExact(query);
+  switch (prescan_) {
+    case PreScan::kInt8: {
+      std::vector<std::optional<Match>> out(1);
+      TopOneInt8(query, 1, out);
+      return out[0];
+    }
+    case PreScan::kHalf: return TopOneHalf(query);
+    default: return TopOneExact(query);
+  }
 }
 
 std::optional<FlatIndex::Match> FlatIndex::TopOneExact(
@@ -113,7 +148,9 @@ std::vector<std::optional<FlatIndex::Match>> FlatIndex::TopOneBatch(
     const float* queries, size_t n) const {
   std::vector<std::optional<Match>> out(n);
   if (ids_.empty() || n == 0) return out;
-  if (use_half_) {
+  if (prescan_ == PreScan::kInt8) {
+    TopOneInt8(queries, n, out);
+  } else if (use_half_) {
     TopOneBatchHalf(queries, n, out);
   } else {
     TopOneBatchExact(queries, n, out);
@@ -152,6 +189,18 @@ const float* FlatIndex::KeyOf(EntryId id) const {
 
 const float* FlatIndex::ValueAt(size_t slot) const {
   return &values_[slot * value_size_];
+}
+
+size_t FlatIndex::BytesPerEntry() const {
+  // The id, its slot-map entry (with the map's slack) and the fp32 rows.
+  size_t bytes = 2 * sizeof(EntryId) + 2 * sizeof(size_t) +
+                 sizeof(float) * (dim_ + value_size_);
+  if (prescan_ == PreScan::kHalf) {
+    bytes += sizeof(uint16_t) * half_stride_ + sizeof(float);
+  } else if (prescan_ == PreScan::kInt8) {
+    bytes += int8_stride_ + 3 * sizeof(float);
+  }
+  return bytes;
 }
 
 bool NormalizeL2(float* v, size_t n) {

@@ -47,6 +47,17 @@ class NearCacheImpl final : public NearCache {
     return LookupLocal(keys, o);
   }
 
+  // Opened through this process: the replica knows at once, so the next
+  // Predict here may stage without waiting for the stream.
+  absl::StatusOr<cache::EpisodeInfo> OpenEpisode(
+      absl::string_view ns, const cache::EpisodeStart& start) override {
+    absl::StatusOr<cache::EpisodeInfo> info = inner().OpenEpisode(ns, start);
+    if (info.ok() && ns == options_.ns) {
+      replica_.NoteOpened(start.episode_id, info->robot_id);
+    }
+    return info;
+  }
+
   ReplicaStatus status() const override {
     ReplicaStatus s;
     const cache::ChangeCursor c = replica_.cursor();

@@ -132,6 +132,12 @@ std::string NearReplica::fingerprint() const {
   return fingerprint_;
 }
 
+void NearReplica::NoteOpened(const std::string& episode_id,
+                             const std::string& robot_id) {
+  absl::MutexLock lock(&mu_);
+  open_[episode_id] = robot_id;
+}
+
 bool NearReplica::synced() const {
   absl::ReaderMutexLock lock(&mu_);
   return synced_;

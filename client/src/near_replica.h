@@ -39,6 +39,9 @@ class NearReplica {
   // cursor after the last change applied; the caller reconnects.
   absl::Status Apply(const v1::NamespaceChanges& message, absl::Time now);
   void SetConnected(bool connected);
+  // An episode this process has just opened at the service: open here at
+  // once, before the stream says so (idempotent with the stream's change).
+  void NoteOpened(const std::string& episode_id, const std::string& robot_id);
 
   bool synced() const;
   cache::ChangeCursor cursor() const;

@@ -2,6 +2,7 @@
 # the LibTorch model backend joins it). Builds without gRPC.
 add_library(ac_engine
   src/key_projection.cc
+  src/key_projection_product.cc
   src/fingerprint.cc
   src/flow_sampler.cc
   src/model.cc
@@ -16,7 +17,8 @@ target_include_directories(ac_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 find_package(OpenSSL REQUIRED)  # SHA-256 of the weights (libssl-dev)
 target_link_libraries(ac_engine PUBLIC ac_common ac_cache absl::status absl::statusor
   absl::strings absl::str_format absl::span PRIVATE OpenSSL::Crypto)
-set_source_files_properties(src/key_projection.cc PROPERTIES COMPILE_OPTIONS "-O3")
+set_source_files_properties(src/key_projection.cc src/key_projection_product.cc
+  PROPERTIES COMPILE_OPTIONS "-O3")
 
 # ac_tokenizer: instruction tokens with Debian's libsentencepiece-dev, for
 # models that read token ids. Without the library (e.g. an engine-only

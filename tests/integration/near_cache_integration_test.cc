@@ -142,7 +142,21 @@ TEST_F(NearCacheTest, KnowsWhichEpisodesAreOpenAndReportsItsLookups) {
     auto stats = central_->GetStats(kNs);
     return stats.ok() && stats->hits >= 1 && stats->misses >= 1;
   }));
-  EXPECT_GT(near->status().reports_sent, 0);
+  // Counted once the report's answer is back, after the service applied it.
+  EXPECT_TRUE(Eventually([&] { return near->status().reports_sent > 0; }));
+}
+
+TEST_F(NearCacheTest, AnEpisodeOpenedThroughItIsOpenAtOnce) {
+  Commit("ep-1", 1);
+  auto near = Near();
+  ASSERT_TRUE(Eventually([&] { return near->status().synced; }));
+  ASSERT_TRUE(near->OpenEpisode(kNs, {"ep-here", "arm-1", "t", kFp}).ok());
+  cache::LookupOptions tagged;
+  tagged.steps = {{"ep-here", "arm-1", 0}};
+  auto r = near->LookupBatch(kNs, kFp, AxisKey(1), tagged);  // no wait
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_TRUE((*r)[0].episode_open);
+  EXPECT_TRUE((*r)[0].hit);
 }
 
 TEST_F(NearCacheTest, ServesThroughAPauseAndContinuesFromItsSequence) {

@@ -491,7 +491,8 @@ absl::StatusOr<std::unique_ptr<PolicyEngine>> PolicyEngine::Create(
   const ModelInfo& info = model->info();
   const int n = options.num_steps > 0 ? options.num_steps : info.num_steps;
   ProjectionParams params{info.key_source_dim, options.key_dim,
-                          options.density, options.projection_seed};
+                          options.density, options.projection_seed,
+                          options.projection_threads};
   ASSIGN_OR_RETURN(std::unique_ptr<KeyProjection> projection,
                    KeyProjection::Create(params));
   for (int n_hit : options.n_hit_levels) {

@@ -137,6 +137,9 @@ absl::Status NearCacheRows(const ExperimentOptions& o, Services& s, Runner& run,
   if (!o.near_cache_rows) return absl::OkStatus();
   std::vector<std::string> flags = ServerFlags(o, o.model, "outputs", o.capacity);
   flags.push_back("--cache_mode=near");
+  // An in-process lookup is shorter than the hand-off that keeping the
+  // head warm during it costs (docs/PERFORMANCE.md, "Near cache").
+  flags.push_back("--prefetch_head=false");
   RETURN_IF_ERROR(s.StartPolicyServer("near", flags));
   for (int n_hit : {1, 0}) {
     ASSIGN_OR_RETURN(

@@ -50,6 +50,8 @@ struct EngineOptions {
   int key_dim = 500;        // d
   double density = 0.01;    // p
   uint64_t projection_seed = 0;
+  // Threads one key projection uses (ProjectionParams::threads).
+  int projection_threads = 1;
   float default_t_hit = 0.85f;
   // Steps run after a hit; the namespace stores one chunk per allowed
   // value, captured at step N - N_hit on a miss.

@@ -55,8 +55,9 @@ struct ExperimentOptions {
   // policy_server --prefetch_head, for the same reason.
   bool prefetch_head = true;
   // Table 1 also measures N_hit = 1 and 0 through a second policy server
-  // whose lookups a near cache answers (--cache_mode=near), beside the
-  // main server's lookups over gRPC, in the same run.
+  // whose lookups a near cache answers (--cache_mode=near, without
+  // --prefetch_head), beside the main server's lookups over gRPC, in the
+  // same run.
   bool near_cache_rows = true;
 };
 

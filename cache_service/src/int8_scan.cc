@@ -1,0 +1,228 @@
+// Int8 quantisation, the single-query VNNI kernel and the bound pass (see
+// int8_scan.h for the exactness proof).
+#include "int8_scan.h"
+
+#include <immintrin.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "int8_scan_sum.h"
+
+namespace actioncache::cache {
+namespace {
+
+constexpr double kInflate = 1.0 + 0x1.0p-20;
+
+// A float >= x >= 0, with room for the double rounding in computing x.
+float UpperFloat(double x) {
+  const float f = static_cast<float>(x * (1.0 + 0x1.0p-40) + 0x1.0p-40);
+  return std::nextafter(f, 4.0f * f + 1.0f);
+}
+
+int Code(double x) {
+  return std::clamp(static_cast<int>(std::lrint(x)), -127, 127);
+}
+
+float MaxAbs(const float* v, int n) {
+  float top = 0;
+  for (int j = 0; j < n; ++j) top = std::max(top, std::fabs(v[j]));
+  return top;
+}
+
+// Four rows per pass with four independent accumulators; rows past the
+// end repeat the last one and are not stored.
+__attribute__((target("avx512f,avx512bw,avx512vnni"))) void Dot512(
+    const uint8_t* __restrict keys, size_t rows, int stride,
+    const int8_t* __restrict codes, int32_t offset, float* __restrict units) {
+  for (size_t r = 0; r < rows; r += 4) {
+    const size_t m = std::min<size_t>(4, rows - r);
+    const uint8_t* k[4];
+    for (size_t i = 0; i < 4; ++i) {
+      k[i] = keys + (r + std::min(i, m - 1)) * stride;
+    }
+    __m512i a[4];
+    for (int i = 0; i < 4; ++i) a[i] = _mm512_setzero_si512();
+    for (int j = 0; j < stride; j += 64) {
+      const __m512i q = _mm512_loadu_si512(codes + j);
+#pragma GCC unroll 4
+      for (int i = 0; i < 4; ++i) {
+        a[i] = _mm512_dpbusd_epi32(a[i], _mm512_loadu_si512(k[i] + j), q);
+      }
+    }
+    alignas(16) float out[4];
+    _mm_store_ps(out, Int8Units(Sum4(a[0], a[1], a[2], a[3]), offset));
+    std::copy(out, out + m, units + r);
+  }
+}
+
+// One row against one set of codes: the u8 x s8 sum.
+__attribute__((target("avx512f,avx512bw,avx512vnni"))) int32_t RowSum512(
+    const uint8_t* __restrict key, int stride, const int8_t* __restrict codes) {
+  __m512i a = _mm512_setzero_si512();
+  for (int j = 0; j < stride; j += 64) {
+    a = _mm512_dpbusd_epi32(a, _mm512_loadu_si512(key + j),
+                            _mm512_loadu_si512(codes + j));
+  }
+  return _mm512_reduce_add_epi32(a);
+}
+
+__attribute__((target("avx512f"))) inline __mmask16 Tail(size_t left) {
+  return left >= 16 ? __mmask16{0xFFFF}
+                    : static_cast<__mmask16>((1u << left) - 1);
+}
+
+// hi = A + W and max(A - W), 16 rows per step (int8_scan.h).
+__attribute__((target("avx512f"))) float Bounds512(
+    const float* __restrict units, const float* __restrict scale,
+    const float* __restrict err, const float* __restrict norm, size_t rows,
+    float t, float nq, float fk, float* __restrict hi) {
+  const __m512 vt = _mm512_set1_ps(t), vnq = _mm512_set1_ps(nq),
+               vfk = _mm512_set1_ps(fk), slack = _mm512_set1_ps(0x1.0p-18f);
+  __m512 lb = _mm512_set1_ps(-8.0f);
+  for (size_t r = 0; r < rows; r += 16) {
+    const __mmask16 m = Tail(rows - r);
+    const __m512 a =
+        _mm512_mul_ps(_mm512_mul_ps(_mm512_maskz_loadu_ps(m, scale + r), vt),
+                      _mm512_maskz_loadu_ps(m, units + r));
+    const __m512 w = _mm512_fmadd_ps(
+        vnq, _mm512_maskz_loadu_ps(m, err + r),
+        _mm512_fmadd_ps(vfk, _mm512_maskz_loadu_ps(m, norm + r), slack));
+    _mm512_mask_storeu_ps(hi + r, m, _mm512_add_ps(a, w));
+    lb = _mm512_mask_max_ps(lb, m, lb, _mm512_sub_ps(a, w));
+  }
+  return _mm512_reduce_max_ps(lb);
+}
+
+// Appends the rows of [0, m) with hi >= lb to `s` (row numbers + r0).
+__attribute__((target("avx512f"))) void Keep512(const float* __restrict hi,
+                                               const float* __restrict units,
+                                               size_t r0, size_t m, float lb,
+                                               Int8Survivors* s) {
+  const __m512 vlb = _mm512_set1_ps(lb);
+  for (size_t r = 0; r < m; r += 16) {
+    const __mmask16 mask = Tail(m - r);
+    unsigned keep = _mm512_mask_cmp_ps_mask(
+        mask, _mm512_maskz_loadu_ps(mask, hi + r), vlb, _CMP_GE_OQ);
+    for (; keep != 0; keep &= keep - 1) {
+      const size_t i = r + static_cast<size_t>(__builtin_ctz(keep));
+      s->rows.push_back(static_cast<uint32_t>(r0 + i));
+      s->units.push_back(units[i]);
+      s->hi.push_back(hi[i]);
+    }
+  }
+}
+
+// Keeps the survivors with hi >= s->lb, in order.
+void Prune(Int8Survivors* s) {
+  size_t n = 0;
+  for (size_t i = 0; i < s->rows.size(); ++i) {
+    if (!(s->hi[i] >= s->lb)) continue;
+    s->rows[n] = s->rows[i];
+    s->units[n] = s->units[i];
+    s->hi[n] = s->hi[i];
+    ++n;
+  }
+  s->rows.resize(n);
+  s->units.resize(n);
+  s->hi.resize(n);
+}
+
+// f + d 2^-23 n_q; the 2^-20 inflation of f and n_q covers its rounding.
+float QueryTerm(float f, int dim, const Int8Query& q) {
+  return f + static_cast<float>(dim) * 0x1.0p-23f * q.norm;
+}
+
+bool Supported() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx512f") &&
+         __builtin_cpu_supports("avx512bw") &&
+         __builtin_cpu_supports("avx512vnni");
+}
+
+}  // namespace
+
+// Resolved once; immutable afterwards, so safe to share between threads.
+bool Int8ScanSupported() {
+  static const bool supported = Supported();
+  return supported;
+}
+
+Int8KeyInfo QuantizeKey(const float* key, int dim, int stride, uint8_t* out) {
+  const float s = MaxAbs(key, dim) / 127.0f;
+  double err2 = 0, norm2 = 0;
+  for (int j = 0; j < dim; ++j) {
+    const int c = s > 0 ? Code(key[j] / static_cast<double>(s)) : 0;
+    out[j] = static_cast<uint8_t>(c + 128);
+    const double diff = key[j] - static_cast<double>(s) * c;
+    err2 += diff * diff;
+    norm2 += static_cast<double>(key[j]) * key[j];
+  }
+  std::fill(out + dim, out + stride, uint8_t{128});
+  const double err = std::sqrt(err2);
+  return Int8KeyInfo{s, UpperFloat(err), UpperFloat(std::sqrt(norm2) + err)};
+}
+
+Int8Query QuantizeQuery(const float* query, int dim, int stride,
+                        int8_t* codes) {
+  Int8Query q;
+  q.unit = MaxAbs(query, dim) / (127.0f * 256.0f);
+  const double t = q.unit;
+  double err2 = 0, coarse2 = 0, norm2 = 0;
+  int32_t sum_d = 0, sum_g = 0;
+  std::fill(codes, codes + 2 * stride, int8_t{0});
+  for (int j = 0; j < dim; ++j) {
+    const int d = t > 0 ? Code(query[j] / (256 * t)) : 0;
+    const int g = t > 0 ? Code((query[j] - 256 * t * d) / t) : 0;
+    codes[j] = static_cast<int8_t>(d);
+    codes[stride + j] = static_cast<int8_t>(g);
+    sum_d += d;
+    sum_g += g;
+    const double diff = query[j] - t * (256 * d + g);
+    const double coarse = query[j] - t * (256 * d);
+    err2 += diff * diff;
+    coarse2 += coarse * coarse;
+    norm2 += static_cast<double>(query[j]) * query[j];
+  }
+  q.offset_d = 128 * sum_d;
+  q.offset_g = 128 * sum_g;
+  q.err = UpperFloat(std::sqrt(err2) * kInflate);
+  q.err_coarse = UpperFloat(std::sqrt(coarse2) * kInflate);
+  q.norm = UpperFloat(std::sqrt(norm2) * kInflate);
+  return q;
+}
+
+void DotInt8(const uint8_t* keys, size_t rows, int stride,
+             const int8_t* codes, const Int8Query& q, float* units) {
+  Dot512(keys, rows, stride, codes, q.offset_d, units);
+}
+
+void Int8Fold(const float* units, size_t r0, size_t m, const Int8Keys& keys,
+              int dim, const Int8Query& q, float* scratch, Int8Survivors* s) {
+  const float lb = Bounds512(units, keys.scale + r0, keys.err + r0,
+                             keys.norm + r0, m, 256.0f * q.unit, q.norm,
+                             QueryTerm(q.err_coarse, dim, q), scratch);
+  s->lb = std::max(s->lb, lb);
+  Keep512(scratch, units, r0, m, s->lb, s);
+}
+
+void Int8Refine(const Int8Keys& keys, int dim, const int8_t* codes,
+                const Int8Query& q, Int8Survivors* s) {
+  Prune(s);
+  const float fk = QueryTerm(q.err, dim, q);
+  for (size_t i = 0; i < s->rows.size(); ++i) {
+    const size_t r = s->rows[i];
+    const int32_t fine =
+        RowSum512(keys.codes + r * keys.stride, keys.stride,
+                  codes + keys.stride) - q.offset_g;
+    const float units = 256.0f * s->units[i] + static_cast<float>(fine);
+    const float a = keys.scale[r] * q.unit * units;
+    const float w = q.norm * keys.err[r] + fk * keys.norm[r] + 0x1.0p-18f;
+    s->hi[i] = a + w;
+    s->lb = std::max(s->lb, a - w);
+  }
+  Prune(s);
+}
+
+}  // namespace actioncache::cache

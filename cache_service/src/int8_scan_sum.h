@@ -1,0 +1,44 @@
+// Horizontal sums shared by the int8 kernels (internal; int8_scan.h).
+// Including it also silences, for the rest of the kernel's file, GCC 12's
+// -W(maybe-)uninitialized inside its AVX-512 intrinsics headers (a known
+// false positive).
+#ifndef ACTIONCACHE_CACHE_SRC_INT8_SCAN_SUM_H_
+#define ACTIONCACHE_CACHE_SRC_INT8_SCAN_SUM_H_
+
+#include <immintrin.h>
+
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#endif
+
+#include "int8_scan.h"
+
+namespace actioncache::cache {
+
+// {sum(a0), sum(a1), sum(a2), sum(a3)} of four int32 accumulators, in a
+// transpose-and-add that costs about a third of four separate reductions.
+__attribute__((target("avx512f"))) inline __m128i Sum4(__m512i a0, __m512i a1,
+                                                      __m512i a2, __m512i a3) {
+  const __m512i t0 = _mm512_add_epi32(_mm512_unpacklo_epi32(a0, a1),
+                                      _mm512_unpackhi_epi32(a0, a1));
+  const __m512i t1 = _mm512_add_epi32(_mm512_unpacklo_epi32(a2, a3),
+                                      _mm512_unpackhi_epi32(a2, a3));
+  const __m512i u = _mm512_add_epi32(_mm512_unpacklo_epi64(t0, t1),
+                                     _mm512_unpackhi_epi64(t0, t1));
+  const __m256i h = _mm256_add_epi32(_mm512_castsi512_si256(u),
+                                     _mm512_extracti64x4_epi64(u, 1));
+  return _mm_add_epi32(_mm256_castsi256_si128(h),
+                       _mm256_extracti128_si256(h, 1));
+}
+
+// From the u8 x s8 sums of four rows to float(sum - offset), the exact
+// integer sum of signed codes (one rounding above 2^24; int8_scan.h).
+__attribute__((target("avx512f"))) inline __m128 Int8Units(__m128i sum,
+                                                          int32_t offset) {
+  return _mm_cvtepi32_ps(_mm_sub_epi32(sum, _mm_set1_epi32(offset)));
+}
+
+}  // namespace actioncache::cache
+
+#endif  // ACTIONCACHE_CACHE_SRC_INT8_SCAN_SUM_H_
