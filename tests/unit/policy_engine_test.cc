@@ -433,12 +433,13 @@ TEST_F(PolicyEngineTest, ConcurrentCallsShareBatches) {
 TEST_F(PolicyEngineTest, ALoneRobotIsNotHeldForABatch) {
   EngineOptions o;
   o.max_batch = 8;
-  o.max_queue_delay = absl::Seconds(5);
+  // A batch that waited out its delay would never close: each call
+  // returns only because a lone robot's batch closes at once.
+  o.max_queue_delay = absl::Hours(24);
   auto engine = Engine(o);
   for (int step = 0; step < 3; ++step) {
     auto r = engine->PredictSync(Input("solo", {1, 2, 3, float(step)}));
     ASSERT_TRUE(r.ok());
-    EXPECT_LT(r->timing.queue_us, 1'000'000);  // not the 5 s batch delay
     EXPECT_EQ(r->timing.batch_size, 1);
   }
 }

@@ -17,6 +17,7 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "absl/synchronization/notification.h"
 #include "absl/time/clock.h"
 #include "absl/time/time.h"
 #include "actioncache/cache/store.h"
@@ -871,24 +872,55 @@ TEST(SqliteStoreTest, NormalSyncCommitDoesNotFsync) {
   EXPECT_EQ(SyncsOfLargeCommit(db.path(), /*sync_full=*/false), 0);
 }
 
+// Another connection holds the write lock: a write waits for it up to
+// the busy timeout, and succeeds once the lock is let go in that time, or
+// fails INTERNAL if it is not. Asserted by order and outcome, not time.
+absl::StatusOr<std::unique_ptr<Store>> OpenWithBusyTimeout(
+    const std::string& path, absl::Duration busy_timeout) {
+  SqliteStoreOptions options;
+  options.path = path;
+  options.busy_timeout = busy_timeout;
+  return OpenSqliteStore(options);
+}
+
+TEST(SqliteStoreTest, AWriteWaitsForAnotherWritersLock) {
+  TempDb db;
+  auto opened = OpenWithBusyTimeout(db.path(), absl::Hours(1));
+  ASSERT_TRUE(opened.ok()) << opened.status();
+  Store& store = **opened;
+  ASSERT_TRUE(store.CreateNamespace(MakeInfo("ns")).ok());
+  RawDb other = OpenRaw(db.path());
+  ExecRaw(other.get(), "BEGIN IMMEDIATE");  // holds the write lock
+  absl::Notification writing, written;
+  absl::Status status;
+  std::thread writer([&] {
+    writing.Notify();
+    status = store.SaveCheckpoint("ns", "x");
+    written.Notify();
+  });
+  writing.WaitForNotification();
+  // Time for the write to reach the lock (a write that did not wait for
+  // it would fail INTERNAL below); nothing here measures how long.
+  absl::SleepFor(absl::Milliseconds(100));
+  EXPECT_FALSE(written.HasBeenNotified());
+  ExecRaw(other.get(), "ROLLBACK");  // the waiting write goes ahead
+  writer.join();
+  EXPECT_TRUE(written.HasBeenNotified());
+  EXPECT_TRUE(status.ok()) << status;
+  EXPECT_EQ(*store.LoadCheckpoint("ns"), "x");
+}
+
 TEST(SqliteStoreTest, BusyDatabaseFailsAfterBusyTimeoutAndRecovers) {
   TempDb db;
-  SqliteStoreOptions options;
-  options.path = db.path();
-  options.busy_timeout = absl::Milliseconds(200);
-  absl::StatusOr<std::unique_ptr<Store>> opened = OpenSqliteStore(options);
+  auto opened = OpenWithBusyTimeout(db.path(), absl::Milliseconds(1));
   ASSERT_TRUE(opened.ok()) << opened.status();
   Store& store = **opened;
   ASSERT_TRUE(store.CreateNamespace(MakeInfo("ns")).ok());
 
   RawDb other = OpenRaw(db.path());
   ExecRaw(other.get(), "BEGIN IMMEDIATE");  // holds the write lock
-  const absl::Time start = absl::Now();
   absl::Status status = store.SaveCheckpoint("ns", "x");
-  const absl::Duration waited = absl::Now() - start;
   EXPECT_TRUE(absl::IsInternal(status)) << status;
-  EXPECT_GE(waited, absl::Milliseconds(150));
-  EXPECT_LT(waited, absl::Seconds(3));
   // WAL readers are not blocked by the other writer.
   EXPECT_TRUE(store.LoadNamespaces().ok());
 
