@@ -42,6 +42,13 @@ find_package(ZLIB REQUIRED)  # the store's entry checksums (crc32)
 # Optional: instruction tokenizers for models that read token ids.
 pkg_check_modules(SENTENCEPIECE IMPORTED_TARGET sentencepiece)
 find_package(spdlog REQUIRED)
+# The cache service's allocator: tcmalloc (libgoogle-perftools-dev), where
+# installed; glibc's malloc is about 8% of its CPU under load. Off in the
+# sanitizer and fuzz builds, which bring allocators of their own.
+option(ACTIONCACHE_TCMALLOC "Link the cache service against tcmalloc" ON)
+if(ACTIONCACHE_TCMALLOC)
+  pkg_check_modules(TCMALLOC IMPORTED_TARGET libtcmalloc_minimal)
+endif()
 
 if(ACTIONCACHE_WITH_TORCH)
   # Point CMAKE_PREFIX_PATH (or Torch_DIR) at another LibTorch, e.g. the

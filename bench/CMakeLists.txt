@@ -1,9 +1,12 @@
 # Benchmarks: they report numbers (docs/PERFORMANCE.md), they assert nothing.
 if(ACTIONCACHE_BUILD_SERVICES)
-  add_executable(cache_lookup_bench cache_lookup_bench.cc)
+  add_executable(cache_lookup_bench cache_lookup_bench.cc lookup_load.cc)
   target_link_libraries(cache_lookup_bench PRIVATE ac_cache ac_cache_grpc
-    ac_client ac_rpc absl::flags absl::flags_parse absl::flags_usage
+    ac_client ac_rpc ac_rpc_flags absl::flags absl::flags_parse absl::flags_usage
     absl::flags_usage_internal)
+  if(TCMALLOC_FOUND)  # as the cache service it hosts
+    target_link_libraries(cache_lookup_bench PRIVATE PkgConfig::TCMALLOC)
+  endif()
   # Peers measured in the same run, each only where it is installed
   # (libfaiss-dev, libeigen3-dev); the bench builds without them.
   find_package(OpenMP QUIET)  # Debian's static libfaiss needs its runtime

@@ -15,12 +15,12 @@
 // back, --batch keys per call) against the service at the first capacity
 // and reports keys/s with the p50 / p99 of the calls.
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <string>
-#include <thread>
 #include <vector>
+
+#include <prometheus/registry.h>
 
 #include "absl/flags/flag.h"
 #include "actioncache/common/program_flags.h"
@@ -31,7 +31,9 @@
 #include "actioncache/cache_grpc/cache_service_impl.h"
 #include "actioncache/client/remote_cache.h"
 #include "actioncache/common/splitmix64.h"
+#include "actioncache/rpc/process_tuning.h"
 #include "actioncache/rpc/server_runner.h"
+#include "lookup_load.h"
 #ifdef AC_BENCH_FAISS
 #include <faiss/IndexFlat.h>
 #endif
@@ -53,6 +55,13 @@ ABSL_FLAG(std::string, clients, "",
           "concurrent gRPC client counts to run at the first capacity, e.g. "
           "8,16,32 (empty: none)");
 ABSL_FLAG(int32_t, seconds, 5, "duration of each --clients run");
+ABSL_FLAG(bool, rpc_metrics, true,
+          "count and time every RPC, as cache_service --metrics_listen does");
+ABSL_FLAG(std::string, client_api, "sync,callback",
+          "client APIs of the --clients runs: sync (a thread per client, "
+          "blocked in the RemoteCache client), callback (gRPC's callback "
+          "API, single keys only: the next call issued from the last one's "
+          "completion)");
 
 namespace {
 
@@ -286,71 +295,39 @@ void IndexRows(int64_t c, int d, int n, SplitMix64& rng) {
 
 // ---- Concurrent clients against the gRPC service.
 
-struct ClientLog {
-  std::vector<double> us;
-  int64_t errors = 0;
-};
-
-// One client: lookups back to back until `stop`, over its own connection.
-void ClientLoop(int port, int index, const std::string& ns,
-                const std::vector<std::vector<float>>& keys, int d,
-                const std::atomic<bool>& stop, ClientLog* log) {
-  actioncache::client::RemoteCacheOptions ro;
-  ro.channel.target = "127.0.0.1:" + std::to_string(port);
-  // Distinct channel arguments give each client its own subchannel, so its
-  // own TCP connection, as separate robots have.
-  ro.channel.keepalive = absl::Seconds(20) + absl::Milliseconds(index);
-  ro.lookup_timeout = absl::Seconds(5);
-  auto remote = actioncache::client::NewRemoteCache(ro);
-  SplitMix64 rng(7000 + index);
-  const int batch = std::max(1, absl::GetFlag(FLAGS_batch));
-  std::vector<std::vector<float>> queries;
-  for (int i = 0; i < 64; ++i) {
-    queries.push_back(Queries(keys, d, i, batch, rng));
-  }
-  remote->LookupBatch(ns, kFp, queries[0], {}).IgnoreError();  // connect
-  for (size_t i = 0; !stop.load(std::memory_order_relaxed); ++i) {
-    const std::vector<float>& q = queries[i % 64];
-    const absl::Time start = absl::Now();
-    const bool ok = batch == 1 ? remote->Lookup(ns, kFp, q, {}).ok()
-                               : remote->LookupBatch(ns, kFp, q, {}).ok();
-    log->us.push_back(absl::ToDoubleMicroseconds(absl::Now() - start));
-    log->errors += !ok;
-  }
-}
-
 void ClientRows(int port, const std::string& ns, int64_t c,
                 const std::vector<std::vector<float>>& keys, int d) {
-  const int seconds = absl::GetFlag(FLAGS_seconds);
+  namespace b = actioncache::bench;
+  b::LoadOptions o;
+  o.port = port;
+  o.ns = ns;
+  o.fingerprint = kFp;
+  o.key_dim = d;
+  o.duration = absl::Seconds(absl::GetFlag(FLAGS_seconds));
   const int batch = std::max(1, absl::GetFlag(FLAGS_batch));
-  std::printf("\n| clients | keys per call | C | keys/s | p50 (us) | p99 (us) "
-              "| errors |\n");
-  std::printf("|---:|---:|---:|---:|---:|---:|---:|\n");
-  for (absl::string_view text :
-       absl::StrSplit(absl::GetFlag(FLAGS_clients), ',')) {
-    const int clients = std::stoi(std::string(text));
-    std::vector<ClientLog> logs(clients);
-    std::atomic<bool> stop{false};
-    std::vector<std::thread> threads;
-    for (int i = 0; i < clients; ++i) {
-      threads.emplace_back(ClientLoop, port, i, std::cref(ns), std::cref(keys),
-                           d, std::cref(stop), &logs[i]);
+  SplitMix64 rng(7000);
+  for (int i = 0; i < 256; ++i) o.calls.push_back(Queries(keys, d, i, batch, rng));
+  std::printf("\n| client API | clients | keys per call | C | keys/s | p50 (us) "
+              "| p99 (us) | CPU per call (us) | errors |\n");
+  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  for (absl::string_view api :
+       absl::StrSplit(absl::GetFlag(FLAGS_client_api), ',')) {
+    o.api = api == "callback" ? b::ClientApi::kCallback : b::ClientApi::kSync;
+    if (o.api == b::ClientApi::kCallback && batch > 1) continue;
+    for (absl::string_view text :
+         absl::StrSplit(absl::GetFlag(FLAGS_clients), ',')) {
+      o.clients = std::stoi(std::string(text));
+      const b::LoadResult r = b::RunLookupLoad(o);
+      const double calls = static_cast<double>(r.latency_us.size());
+      const Percentiles p = Summarise(r.latency_us);
+      std::printf("| %s | %d | %d | %lld | %.0f | %.1f | %.1f | %.1f | %lld |\n",
+                  std::string(api).c_str(), o.clients, batch,
+                  static_cast<long long>(c),
+                  calls * batch / absl::ToDoubleSeconds(o.duration), p.p50,
+                  p.p99, r.process_cpu_s * 1e6 / calls,
+                  static_cast<long long>(r.errors));
+      std::fflush(stdout);
     }
-    absl::SleepFor(absl::Seconds(seconds));
-    stop = true;
-    for (std::thread& t : threads) t.join();
-    std::vector<double> all;
-    int64_t errors = 0;
-    for (ClientLog& log : logs) {
-      all.insert(all.end(), log.us.begin(), log.us.end());
-      errors += log.errors;
-    }
-    const Percentiles p = Summarise(all);
-    std::printf("| %d | %d | %lld | %.0f | %.1f | %.1f | %lld |\n", clients,
-                batch, static_cast<long long>(c),
-                static_cast<double>(all.size()) * batch / seconds, p.p50,
-                p.p99, static_cast<long long>(errors));
-    std::fflush(stdout);
   }
 }
 
@@ -360,6 +337,7 @@ int main(int argc, char** argv) {
   actioncache::ParseProgramFlags(
       argc, argv,
       "Cache lookup latency benchmark", "_bench.cc");
+  actioncache::rpc::TuneServerProcess();  // as cache_service does
   const int d = absl::GetFlag(FLAGS_key_dim);
   const int n = absl::GetFlag(FLAGS_queries);
 
@@ -372,6 +350,9 @@ int main(int argc, char** argv) {
   actioncache::cache_grpc::CacheServiceImpl service({});
   service.SetCache(local->get());
   actioncache::rpc::ServerOptions server_options;
+  // RPC metrics on, as cache_service runs with --metrics_listen.
+  prometheus::Registry registry;
+  if (absl::GetFlag(FLAGS_rpc_metrics)) server_options.metrics = &registry;
   std::unique_ptr<actioncache::rpc::ServerRunner> runner;
   std::unique_ptr<cache::Cache> remote;
   if (absl::GetFlag(FLAGS_grpc)) {

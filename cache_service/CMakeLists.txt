@@ -47,6 +47,9 @@ if(ACTIONCACHE_BUILD_SERVICES)
   add_executable(cache_service main.cc)
   target_link_libraries(cache_service PRIVATE ac_cache_grpc ac_rpc ac_rpc_flags
     absl::flags absl::flags_parse absl::flags_usage absl::flags_usage_internal spdlog::spdlog)
+  if(TCMALLOC_FOUND)
+    target_link_libraries(cache_service PRIVATE PkgConfig::TCMALLOC)
+  endif()
 endif()
 
 # The scan kernels at -O3 with vectorised reductions (no OpenMP runtime).

@@ -15,6 +15,7 @@
 #include "actioncache/metrics/metrics_server.h"
 #include "actioncache/rpc/auth_flags.h"
 #include "actioncache/rpc/log_level.h"
+#include "actioncache/rpc/process_tuning.h"
 #include "actioncache/rpc/server_runner.h"
 
 ABSL_FLAG(std::string, listen, "127.0.0.1:50052",
@@ -216,5 +217,6 @@ int main(int argc, char** argv) {
     spdlog::critical("{}", s.ToString());
     return 1;
   }
+  actioncache::rpc::TuneServerProcess();
   return Serve();
 }

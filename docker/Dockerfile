@@ -22,7 +22,7 @@ FROM debian:bookworm-slim AS runtime
 RUN apt-get update -q && apt-get install -y -q --no-install-recommends \
       libgrpc++1.51 libprotobuf32 libabsl20220623 libspdlog1.10 libfmt9 \
       libsqlite3-0 libssl3 libprometheus-cpp-core1.0 libcpp-httplib0.11 \
-      zlib1g ca-certificates \
+      zlib1g libtcmalloc-minimal4 ca-certificates \
     && rm -rf /var/lib/apt/lists/* \
     && useradd --system --uid 10001 --home-dir /var/lib/actioncache \
          --create-home actioncache

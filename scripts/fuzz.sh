@@ -17,7 +17,7 @@ CC=clang-14 CXX=clang++-14 cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=
   -DCMAKE_CXX_FLAGS="$flags" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
   -DACTIONCACHE_WITH_TORCH=OFF -DACTIONCACHE_BUILD_TESTS=OFF \
-  -DACTIONCACHE_BUILD_BENCH=OFF -DACTIONCACHE_BUILD_FUZZERS=ON
+  -DACTIONCACHE_BUILD_BENCH=OFF -DACTIONCACHE_BUILD_FUZZERS=ON -DACTIONCACHE_TCMALLOC=OFF
 cmake --build build-fuzz --parallel "${JOBS:-$(nproc)}" --target "${fuzzers[@]}"
 for f in "${fuzzers[@]}"; do
   mkdir -p "build-fuzz/corpus/$f" "build-fuzz/crashes/$f"

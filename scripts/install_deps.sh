@@ -28,7 +28,7 @@ PACKAGES=(
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libabsl-dev libspdlog-dev libfmt-dev libsqlite3-dev sqlite3
   libgtest-dev libfaiss-dev libeigen3-dev
-  libcpp-httplib-dev zlib1g-dev libssl-dev prometheus-cpp-dev
+  libcpp-httplib-dev zlib1g-dev libssl-dev prometheus-cpp-dev libgoogle-perftools-dev
   libtorch-dev libopenblas0-pthread python3-torch libjpeg62-turbo-dev
   libsentencepiece-dev sentencepiece python3-sentencepiece
   python3 python3-grpcio python3-protobuf python3-numpy python3-pil python3-pytest

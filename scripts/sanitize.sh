@@ -14,7 +14,7 @@ jobs=("$@")
 [ ${#jobs[@]} -gt 0 ] || jobs=(asan tsan)
 export CC=clang-14 CXX=clang++-14
 common=(-G Ninja -DCMAKE_BUILD_TYPE=None -DACTIONCACHE_WITH_TORCH=OFF
-        -DACTIONCACHE_BUILD_BENCH=OFF)
+        -DACTIONCACHE_BUILD_BENCH=OFF -DACTIONCACHE_TCMALLOC=OFF)
 
 asan() {
   local flags="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g -O1"

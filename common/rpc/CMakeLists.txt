@@ -8,7 +8,10 @@ target_link_libraries(ac_rpc
          absl::strings absl::time absl::span absl::flat_hash_map
   PRIVATE gRPC::grpc++_reflection)
 
-# ac_rpc_flags: the servers' authentication flags (auth_flags.h)
-# and --log_level's check (log_level.h).
-add_library(ac_rpc_flags src/auth_flags.cc src/log_level.cc)
-target_link_libraries(ac_rpc_flags PUBLIC ac_rpc PRIVATE absl::flags spdlog::spdlog)
+# ac_rpc_flags: the servers' authentication flags (auth_flags.h),
+# --log_level's check (log_level.h) and process settings
+# (process_tuning.h).
+add_library(ac_rpc_flags src/auth_flags.cc src/log_level.cc
+  src/process_tuning.cc)
+target_link_libraries(ac_rpc_flags PUBLIC ac_rpc
+  PRIVATE absl::flags absl::synchronization spdlog::spdlog)
