@@ -46,10 +46,12 @@ ABSL_FLAG(int32_t, blas_threads, 0,
 ABSL_FLAG(std::string, cache, "127.0.0.1:50052",
           "cache_service host:port, 'embedded' (in-process, see --cache_db) "
           "or 'none'");
-ABSL_FLAG(std::string, cache_mode, "remote",
-          "with --cache=host:port: 'remote' (every lookup an RPC to the "
-          "cache service) or 'near' (a read replica of --cache_namespace in "
-          "this process answers lookups; commits still go to the service)");
+ABSL_FLAG(std::string, cache_mode, "near",
+          "with --cache=host:port: 'near' (a read replica of "
+          "--cache_namespace in this process answers lookups; episodes, "
+          "stages and commits still go to the service) or 'remote' (every "
+          "lookup an RPC to the cache service); not used with none or "
+          "embedded");
 ABSL_FLAG(int32_t, near_report_ms, 100,
           "--cache_mode=near: how often lookups answered here are reported "
           "to the cache service (its replacement policy and counters)");
@@ -166,9 +168,9 @@ absl::StatusOr<CacheHandle> OpenCache() {
   CacheHandle h;
   const std::string where = absl::GetFlag(FLAGS_cache);
   const std::string mode = absl::GetFlag(FLAGS_cache_mode);
-  if (mode == "near" && (where == "none" || where == "embedded")) {
-    return absl::InvalidArgumentError(
-        "--cache_mode=near needs --cache=host:port of a cache service");
+  if (mode != "remote" && mode != "near") {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "--cache_mode must be 'near' or 'remote', not '", mode, "'"));
   }
   if (where == "none") return h;
   if (where == "embedded") {
@@ -196,10 +198,6 @@ absl::StatusOr<CacheHandle> OpenCache() {
     n.report_interval = absl::Milliseconds(absl::GetFlag(FLAGS_near_report_ms));
     h.near = actioncache::client::NewNearCache(n);
     return h;
-  }
-  if (mode != "remote") {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "--cache_mode must be 'remote' or 'near', not '", mode, "'"));
   }
   h.remote = actioncache::client::NewRemoteCache(o);
   return h;
@@ -320,7 +318,7 @@ int main(int argc, char** argv) {
       argc, argv,
       "Serves actioncache.v1.PolicyService for a TorchScript flow policy.\n"
       "Usage: policy_server --model=policy.pt [--cache=host:port|embedded|none] "
-      "[--cache_mode=remote|near]");
+      "[--cache_mode=near|remote]");
   if (absl::Status s = actioncache::rpc::SetLogLevel(
           absl::GetFlag(FLAGS_log_level));
       !s.ok()) {

@@ -33,7 +33,9 @@ class NearCacheImpl final : public NearCache {
   absl::StatusOr<cache::LookupResult> Lookup(
       absl::string_view ns, absl::string_view fingerprint,
       absl::Span<const float> key, const cache::LookupOptions& o) override {
-    if (!Local(ns, fingerprint)) return inner().Lookup(ns, fingerprint, key, o);
+    if (!Local(ns, fingerprint, o)) {
+      return inner().Lookup(ns, fingerprint, key, o);
+    }
     ASSIGN_OR_RETURN(std::vector<cache::LookupResult> r, LookupLocal(key, o));
     return std::move(r[0]);
   }
@@ -41,7 +43,7 @@ class NearCacheImpl final : public NearCache {
   absl::StatusOr<std::vector<cache::LookupResult>> LookupBatch(
       absl::string_view ns, absl::string_view fingerprint,
       absl::Span<const float> keys, const cache::LookupOptions& o) override {
-    if (!Local(ns, fingerprint)) {
+    if (!Local(ns, fingerprint, o)) {
       return inner().LookupBatch(ns, fingerprint, keys, o);
     }
     return LookupLocal(keys, o);
@@ -71,15 +73,27 @@ class NearCacheImpl final : public NearCache {
     s.reconnects = follower_.reconnects();
     absl::MutexLock lock(&mu_);
     s.lookups_local = lookups_local_;
+    s.lookups_unknown_episode = lookups_unknown_episode_;
     s.reports_sent = reports_sent_;
     s.reports_dropped = reports_dropped_;
     return s;
   }
 
  private:
-  bool Local(absl::string_view ns, absl::string_view fingerprint) const {
-    return ns == options_.ns && replica_.synced() &&
-           fingerprint == replica_.fingerprint();
+  // Lookups of the replicated namespace are local once synced, unless a
+  // step names an episode the replica has not seen open: the service
+  // answers those (and counts them itself), so a step of an episode just
+  // opened through another policy server is still staged.
+  bool Local(absl::string_view ns, absl::string_view fingerprint,
+             const cache::LookupOptions& o) {
+    if (ns != options_.ns || !replica_.synced() ||
+        fingerprint != replica_.fingerprint()) {
+      return false;
+    }
+    if (o.steps.empty() || replica_.KnowsEpisodes(o.steps)) return true;
+    absl::MutexLock lock(&mu_);
+    ++lookups_unknown_episode_;
+    return false;
   }
 
   absl::StatusOr<std::vector<cache::LookupResult>> LookupLocal(
@@ -137,6 +151,7 @@ class NearCacheImpl final : public NearCache {
   mutable absl::Mutex mu_;
   std::vector<cache::ReportedLookup> held_ ABSL_GUARDED_BY(mu_);
   int64_t lookups_local_ ABSL_GUARDED_BY(mu_) = 0;
+  int64_t lookups_unknown_episode_ ABSL_GUARDED_BY(mu_) = 0;
   int64_t reports_sent_ ABSL_GUARDED_BY(mu_) = 0;
   int64_t reports_dropped_ ABSL_GUARDED_BY(mu_) = 0;
 };

@@ -175,6 +175,16 @@ bool NearReplica::read_only() const {
   return read_only_;
 }
 
+bool NearReplica::KnowsEpisodes(
+    const std::vector<cache::EpisodeStep>& steps) const {
+  absl::ReaderMutexLock lock(&mu_);
+  return std::all_of(steps.begin(), steps.end(),
+                     [this](const cache::EpisodeStep& s)
+                         ABSL_SHARED_LOCKS_REQUIRED(mu_) {
+                           return open_.contains(s.episode_id);
+                         });
+}
+
 absl::StatusOr<std::vector<cache::LookupResult>> NearReplica::Lookup(
     absl::Span<const float> keys, const cache::LookupOptions& options) {
   absl::ReaderMutexLock lock(&mu_);

@@ -56,6 +56,11 @@ class NearReplica {
   // sets episode_open from the open episodes it has seen.
   absl::StatusOr<std::vector<cache::LookupResult>> Lookup(
       absl::Span<const float> keys, const cache::LookupOptions& options);
+  // Whether every step's episode is one this copy has seen open (by any
+  // robot). An episode opened through another policy server reaches the
+  // copy a little after its StartEpisode returned; until then only the
+  // service can say whether a step may be staged.
+  bool KnowsEpisodes(const std::vector<cache::EpisodeStep>& steps) const;
   // read_only of the namespace (no policy updates from hits).
   bool read_only() const;
 

@@ -7,6 +7,9 @@
 #include <sys/syscall.h>
 #include <unistd.h>
 
+#include <chrono>
+#include <thread>
+
 #include "absl/strings/str_cat.h"
 #include "actioncache/fleet/fleet.h"
 #include "cache_service_process.h"
@@ -51,7 +54,15 @@ TEST(FleetIntegrationTest, EpisodesRunAndEndInTheCache) {
     successes += e.success;
   }
   const fleet::FleetSummary all = fleet::Summarise(*episodes);
+  // The policy server's near cache answers lookups itself and reports
+  // them every --near_report_ms: the service's counts catch up within it.
   auto stats = cache.Client()->GetStats("fleet");
+  for (int i = 0; i < 100 && stats.ok() &&
+                  stats->hits + stats->misses < all.predicts - all.fallbacks;
+       ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    stats = cache.Client()->GetStats("fleet");
+  }
   ASSERT_TRUE(stats.ok()) << stats.status();
   // An episode whose every call hit staged nothing and has nothing to
   // commit or abort; all others ended in the cache by their outcome.

@@ -9,6 +9,7 @@
 
 #include <chrono>
 #include <functional>
+#include <optional>
 #include <thread>
 
 #include "actioncache/client/near_cache.h"
@@ -55,12 +56,15 @@ class NearCacheTest : public ::testing::Test {
     ASSERT_TRUE(central_->CreateNamespace(kNs, config).ok());
   }
 
-  std::unique_ptr<client::NearCache> Near() {
+  // Reconnects after 100-200 ms, or after `backoff` where given.
+  std::unique_ptr<client::NearCache> Near(
+      std::optional<absl::Duration> backoff = std::nullopt) {
     client::NearCacheOptions o;
     o.remote.channel.target = service_.target();
     o.ns = kNs;
     o.report_interval = absl::Milliseconds(20);
-    o.reconnect_max = absl::Milliseconds(200);
+    o.reconnect_min = backoff.value_or(absl::Milliseconds(100));
+    o.reconnect_max = backoff.value_or(absl::Milliseconds(200));
     return client::NewNearCache(o);
   }
 
@@ -125,10 +129,14 @@ TEST_F(NearCacheTest, KnowsWhichEpisodesAreOpenAndReportsItsLookups) {
   const std::vector<float> miss = AxisKey(5);
   keys.insert(keys.end(), miss.begin(), miss.end());
   std::vector<cache::LookupResult> r;
+  // Until the stream brings the episode the service answers; then the
+  // replica does.
   ASSERT_TRUE(Eventually([&] {
+    const int64_t local = near->status().lookups_local;
     auto got = near->LookupBatch(kNs, kFp, keys, tagged);
     if (got.ok()) r = *got;
-    return got.ok() && r[0].episode_open;
+    return got.ok() && r[0].episode_open &&
+           near->status().lookups_local == local + 2;
   }));
   EXPECT_TRUE(r[0].hit);
   EXPECT_EQ(r[0].entry_id, id);
@@ -157,6 +165,37 @@ TEST_F(NearCacheTest, AnEpisodeOpenedThroughItIsOpenAtOnce) {
   ASSERT_TRUE(r.ok()) << r.status();
   EXPECT_TRUE((*r)[0].episode_open);
   EXPECT_TRUE((*r)[0].hit);
+}
+
+// An episode opened through another policy server, which the replica has
+// not seen (here: it is cut off from the stream, waiting out a long
+// backoff): the step's lookup goes to the service, which says the episode
+// is open, so the step is staged and counted.
+TEST_F(NearCacheTest, AnEpisodeItHasNotSeenOpenIsAskedOfTheService) {
+  Commit("ep-1", 1);
+  auto near = Near(/*backoff=*/absl::Seconds(60));
+  ASSERT_TRUE(Eventually([&] { return near->status().synced; }));
+  ASSERT_TRUE(service_.Stop(SIGKILL).ok());
+  ASSERT_TRUE(Eventually([&] { return !near->status().connected; }));
+  ASSERT_TRUE(service_.Start(port_).ok());
+  ASSERT_TRUE(Eventually([&] {
+    return central_->OpenEpisode(kNs, {"ep-elsewhere", "arm-1", "t", kFp}).ok();
+  }));
+  ASSERT_FALSE(near->status().connected);  // it cannot have seen the episode
+  cache::LookupOptions tagged;
+  tagged.steps = {{"ep-elsewhere", "arm-1", 0}};
+  auto r = near->LookupBatch(kNs, kFp, AxisKey(1), tagged);
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_TRUE((*r)[0].episode_open);
+  EXPECT_TRUE((*r)[0].hit);
+  EXPECT_EQ(near->status().lookups_unknown_episode, 1);
+  auto ep = central_->GetEpisode(kNs, "ep-elsewhere");
+  ASSERT_TRUE(ep.ok()) << ep.status();
+  EXPECT_EQ(ep->counts.steps, 1);  // counted by the service, once
+  // A lookup without steps stays local meanwhile.
+  const int64_t local = near->status().lookups_local;
+  EXPECT_TRUE(Hits(*near, 1));
+  EXPECT_EQ(near->status().lookups_local, local + 1);
 }
 
 TEST_F(NearCacheTest, ServesThroughAPauseAndContinuesFromItsSequence) {

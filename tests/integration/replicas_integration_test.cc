@@ -8,10 +8,17 @@
 //   - a replica killed with SIGKILL in the middle of an episode leaves the
 //     episode finishable through another one, and nothing partial is ever
 //     visible.
+// Each test runs with the replicas' lookups remote and again with near
+// caches: a near replica sees an episode opened elsewhere (its lookup goes
+// to the service until then) and a commit a moment after it is
+// acknowledged, so there visibility is polled for.
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <chrono>
 #include <cstdio>
+#include <string>
+#include <thread>
 
 #include "absl/strings/str_cat.h"
 #include "actioncache/client/policy_client.h"
@@ -42,8 +49,10 @@ struct RobotEpisode {
   std::vector<int64_t> staged;
 };
 
-class ReplicasTest : public ::testing::Test {
+class ReplicasTest : public ::testing::TestWithParam<const char*> {
  protected:
+  bool NearMode() const { return std::string(GetParam()) == "near"; }
+
   void SetUp() override {
     dir_ = MakeTempDir("replicas_it_");
     cache_ = std::make_unique<CacheServiceProcess>(dir_);
@@ -52,7 +61,7 @@ class ReplicasTest : public ::testing::Test {
       replicas_.push_back(std::make_unique<ServerProcess>(
           AC_POLICY_SERVER_BIN, "actioncache.v1.PolicyService", dir_,
           absl::StrCat("policy_server_", i),
-          PythonPolicyServerFlags(AC_PYTHON_POLICY, cache_->target(), kNs)));
+          Flags()));
       ASSERT_TRUE(replicas_.back()->Start().ok()) << replicas_.back()->log_path();
       client::PolicyClientOptions o;
       o.channel.target = replicas_.back()->target();
@@ -61,7 +70,31 @@ class ReplicasTest : public ::testing::Test {
     cache_client_ = cache_->Client();
   }
 
+  std::vector<std::string> Flags() const {
+    std::vector<std::string> f =
+        PythonPolicyServerFlags(AC_PYTHON_POLICY, cache_->target(), kNs);
+    f.push_back(absl::StrCat("--cache_mode=", GetParam()));
+    return f;
+  }
+
   client::PolicyClient& Replica(int call) { return *clients_[call % kReplicas]; }
+
+  // Whether scene (episode, step) hits through replica `call`, read-only.
+  // Near replicas see a commit a moment after its acknowledgement, so
+  // there an expected hit is polled for (every 20 ms, 5 s at most).
+  bool Hits(int episode, int step, int call, bool expect_hit) {
+    for (int attempt = 0;; ++attempt) {
+      v1::PredictOptions ro;
+      ro.set_read_only_cache(true);
+      auto r = Replica(call).Predict(absl::StrCat("probe-", episode), step,
+                                     Obs(episode, step), ro);
+      EXPECT_TRUE(r.ok()) << r.status();
+      if (!r.ok()) return false;
+      const bool hit = r->cache().hit();
+      if (hit || !expect_hit || !NearMode() || attempt == 250) return hit;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  }
 
   // Predict for `step`, through replica `call`; records a staged step.
   void Predict(RobotEpisode& e, int episode, int step, int call) {
@@ -102,7 +135,7 @@ class ReplicasTest : public ::testing::Test {
   std::unique_ptr<cache::Cache> cache_client_;
 };
 
-TEST_F(ReplicasTest, AnyReplicaServesAnyCallOfAnEpisode) {
+TEST_P(ReplicasTest, AnyReplicaServesAnyCallOfAnEpisode) {
   constexpr int kEpisodes = 12, kSteps = 5;
   int staged = 0, committed = 0, discarded = 0, lost = 0, visible_failed = 0;
   int call = 0;
@@ -114,7 +147,13 @@ TEST_F(ReplicasTest, AnyReplicaServesAnyCallOfAnEpisode) {
     const bool success = e % 3 != 2;
     auto end = End(ep, success, call++, "end-" + ep.id);
     ASSERT_TRUE(end.ok()) << end.status();
-    EXPECT_EQ(end->steps(), kSteps);  // counted by the cache, every replica
+    if (NearMode()) {
+      // Near replicas report their lookups every --near_report_ms: steps
+      // answered on another replica may not be counted yet.
+      EXPECT_LE(end->steps(), kSteps);
+    } else {
+      EXPECT_EQ(end->steps(), kSteps);  // counted by the cache, every replica
+    }
     EXPECT_EQ(end->hits(), 0);
     const cache::EpisodeInfo info = Episode(ep.id);
     staged += kSteps;
@@ -128,14 +167,10 @@ TEST_F(ReplicasTest, AnyReplicaServesAnyCallOfAnEpisode) {
     }
     // Every committed step now hits from any replica; a failed one never.
     for (int s = 0; s < kSteps; ++s) {
-      v1::PredictOptions ro;
-      ro.set_read_only_cache(true);
-      auto r = Replica(call++).Predict(absl::StrCat("probe-", e), s, Obs(e, s),
-                                       ro);
-      ASSERT_TRUE(r.ok());
+      const bool hit = Hits(e, s, call++, success);
       if (success) {
-        EXPECT_TRUE(r->cache().hit()) << ep.id << " step " << s;
-      } else if (r->cache().hit()) {
+        EXPECT_TRUE(hit) << ep.id << " step " << s;
+      } else if (hit) {
         ++visible_failed;
       }
     }
@@ -149,7 +184,7 @@ TEST_F(ReplicasTest, AnyReplicaServesAnyCallOfAnEpisode) {
   EXPECT_EQ(cache_client_->GetStats(kNs)->entries, committed);
 }
 
-TEST_F(ReplicasTest, ARetriedEndEpisodeThroughAnotherReplicaCommitsOnce) {
+TEST_P(ReplicasTest, ARetriedEndEpisodeThroughAnotherReplicaCommitsOnce) {
   RobotEpisode ep{"ep-retry", "arm-1", {}};
   ASSERT_TRUE(Replica(0).StartEpisode(ep.id, ep.robot, "").ok());
   for (int s = 0; s < 3; ++s) Predict(ep, 1, s, s);
@@ -169,7 +204,7 @@ TEST_F(ReplicasTest, ARetriedEndEpisodeThroughAnotherReplicaCommitsOnce) {
             absl::StatusCode::kPermissionDenied);
 }
 
-TEST_F(ReplicasTest, AReplicaKilledMidEpisodeLeavesItFinishable) {
+TEST_P(ReplicasTest, AReplicaKilledMidEpisodeLeavesItFinishable) {
   RobotEpisode ep{"ep-kill", "arm-3", {}};
   ASSERT_TRUE(Replica(0).StartEpisode(ep.id, ep.robot, "").ok());
   Predict(ep, 2, 0, 0);
@@ -182,13 +217,7 @@ TEST_F(ReplicasTest, AReplicaKilledMidEpisodeLeavesItFinishable) {
   auto end = End(ep, true, 2, "end-kill");
   const cache::EpisodeInfo info = Episode(ep.id);
   int visible = 0;
-  for (int s = 0; s < 4; ++s) {
-    v1::PredictOptions ro;
-    ro.set_read_only_cache(true);
-    auto r = Replica(0).Predict("probe", s, Obs(2, s), ro);
-    ASSERT_TRUE(r.ok());
-    visible += r->cache().hit();
-  }
+  for (int s = 0; s < 4; ++s) visible += Hits(2, s, 0, end.ok());
   if (end.ok()) {
     EXPECT_EQ(info.state, cache::EpisodeState::kCommitted);
     EXPECT_EQ(end->cache_entries(), 4);
@@ -205,6 +234,9 @@ TEST_F(ReplicasTest, AReplicaKilledMidEpisodeLeavesItFinishable) {
   std::printf("killed replica: end %s, %d of 4 steps visible\n",
               end.ok() ? "committed" : "aborted (stage lost)", visible);
 }
+
+INSTANTIATE_TEST_SUITE_P(CacheMode, ReplicasTest,
+                         ::testing::Values("remote", "near"));
 
 }  // namespace
 }  // namespace actioncache::testing

@@ -39,6 +39,10 @@ NearCacheMetrics::NearCacheMetrics(prometheus::Registry& r)
                             "Change streams the near cache reopened")},
       local_{CounterOf(r, "actioncache_near_cache_local_lookups_total",
                        "Lookups the near cache answered itself")},
+      unknown_episode_{CounterOf(
+          r, "actioncache_near_cache_unknown_episode_lookups_total",
+          "Lookups sent to the cache service because their episode was not "
+          "yet known open in the near cache")},
       reported_{CounterOf(r, "actioncache_near_cache_reported_lookups_total",
                           "Local lookups reported to the cache service")},
       dropped_{CounterOf(r, "actioncache_near_cache_dropped_reports_total",
@@ -53,6 +57,7 @@ void NearCacheMetrics::Update(const client::ReplicaStatus& s) {
   snapshots_.Set(s.snapshots);
   reconnects_.Set(s.reconnects);
   local_.Set(s.lookups_local);
+  unknown_episode_.Set(s.lookups_unknown_episode);
   reported_.Set(s.reports_sent);
   dropped_.Set(s.reports_dropped);
 }

@@ -13,10 +13,15 @@
 namespace actioncache::experiment {
 namespace {
 
+// A policy server's flags; lookups go to the cache service unless
+// `cache_mode` says otherwise (its query trace, which the replacement-policy
+// replay reads, records only the lookups it answers itself).
 std::vector<std::string> ServerFlags(const ExperimentOptions& o,
                                      const std::string& model,
-                                     const std::string& ns, int64_t capacity) {
+                                     const std::string& ns, int64_t capacity,
+                                     const std::string& cache_mode = "remote") {
   return {absl::StrCat("--model=", model),
+          absl::StrCat("--cache_mode=", cache_mode),
           absl::StrCat("--cache_namespace=", ns),
           absl::StrCat("--capacity=", capacity),
           absl::StrCat("--policy=", o.policy),
@@ -135,8 +140,8 @@ absl::Status MainStudy(const ExperimentOptions& o, Runner& run,
 absl::Status NearCacheRows(const ExperimentOptions& o, Services& s, Runner& run,
                            ExperimentResults& r) {
   if (!o.near_cache_rows) return absl::OkStatus();
-  std::vector<std::string> flags = ServerFlags(o, o.model, "outputs", o.capacity);
-  flags.push_back("--cache_mode=near");
+  std::vector<std::string> flags =
+      ServerFlags(o, o.model, "outputs", o.capacity, "near");
   // An in-process lookup is shorter than the hand-off that keeping the
   // head warm during it costs (docs/PERFORMANCE.md, "Near cache").
   flags.push_back("--prefetch_head=false");

@@ -22,7 +22,9 @@
 // keeps answering from what it has and says how stale it is
 // (LookupResult::replica_staleness, status()). It reconnects with
 // backoff, continuing from its last sequence when the service still has
-// it, else from a new snapshot. Everything but lookups (episodes, stages,
+// it, else from a new snapshot. A lookup whose step names an episode the
+// replica has not seen open yet goes to the service, which knows. Everything
+// but lookups (episodes, stages,
 // commits, namespaces, stats) goes to the service as with RemoteCache.
 //
 // Thread-safety: every method may be called concurrently. Two threads of
@@ -71,6 +73,9 @@ struct ReplicaStatus {
   int64_t snapshots = 0;    // received, the first included
   int64_t reconnects = 0;
   int64_t lookups_local = 0;
+  // Calls sent to the service because a step's episode was not yet
+  // known open here (opened through another policy server).
+  int64_t lookups_unknown_episode = 0;
   int64_t reports_sent = 0;
   int64_t reports_dropped = 0;
 };

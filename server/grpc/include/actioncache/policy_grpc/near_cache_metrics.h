@@ -5,7 +5,8 @@
 //   actioncache_near_cache_entries             entries in the replica
 //   actioncache_near_cache_sequence            last change applied
 //   actioncache_near_cache_snapshots_total, _reconnects_total,
-//   _local_lookups_total, _reported_lookups_total, _dropped_reports_total
+//   _local_lookups_total, _unknown_episode_lookups_total,
+//   _reported_lookups_total, _dropped_reports_total
 //
 // Thread-safety: Update from one thread at a time (the server's
 // maintenance loop); the registry is read concurrently by the scraper.
@@ -37,7 +38,7 @@ class NearCacheMetrics {
   prometheus::Gauge& staleness_;
   prometheus::Gauge& entries_;
   prometheus::Gauge& sequence_;
-  Total snapshots_, reconnects_, local_, reported_, dropped_;
+  Total snapshots_, reconnects_, local_, unknown_episode_, reported_, dropped_;
 };
 
 }  // namespace actioncache::policy_grpc
