@@ -5,7 +5,8 @@
 # policy_servers on 127.0.0.1, a fleet of K = 8 simulated SO-101 robots,
 # prefill with T_hit = 1, every condition over several noise seeds, the
 # offline replacement-policy replay of the recorded traffic. Writes the
-# reports (Markdown, CSV, PNG) to reports/ and prints Table 1.
+# tables (Markdown, CSV) to reports/, prints Table 1, then draws the
+# figures (PNG, SVG) from the CSV files with scripts/plot_reports.py.
 # Extra arguments go to evaluate (e.g. --noise_seeds=5).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -24,3 +25,5 @@ INPUTS=$BUILD_DIR/demo/demo_policy_input_keys.pt
 echo "== evaluating $MODEL (reports in $OUT/, server logs in $OUT/work/)"
 "$BUILD_DIR/sim/experiment/evaluate" --bin_dir="$BUILD_DIR" --model="$MODEL" \
   --inputs_model="$INPUTS" --out_dir="$OUT" "$@"
+# Debian's python3, which has python3-matplotlib.
+"${PYTHON:-/usr/bin/python3}" scripts/plot_reports.py "$OUT"

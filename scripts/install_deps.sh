@@ -32,6 +32,7 @@ PACKAGES=(
   libtorch-dev libopenblas0-pthread python3-torch libjpeg62-turbo-dev
   libsentencepiece-dev sentencepiece python3-sentencepiece
   python3 python3-grpcio python3-protobuf python3-numpy python3-pil python3-pytest
+  python3-matplotlib
   docker-compose prometheus
   clang-14 libclang-rt-14-dev llvm-14
 )

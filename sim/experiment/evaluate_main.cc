@@ -1,7 +1,8 @@
 // evaluate: the paper's evaluation on the simulated fleet, end to end.
 // Starts cache_service and policy_servers from the build tree, prefills the
 // cache, runs every condition with K robots, replays the recorded traffic,
-// writes the reports and prints Table 1.
+// writes the reports (Markdown and CSV tables; scripts/plot_reports.py
+// draws the figures from the CSV files) and prints Table 1.
 //   build/sim/experiment/evaluate --model=models/demo_policy.pt
 //       --inputs_model=models/demo_policy_input_keys.pt --out_dir=reports
 #include <filesystem>
@@ -111,7 +112,8 @@ int main(int argc, char** argv) {
     std::cerr << "writing reports failed: " << s << "\n";
     return 1;
   }
-  std::cout << "\nTable 1 (" << out << "/report.md has every table and plot)\n\n"
+  std::cout << "\nTable 1 (" << out << "/report.md has every table; "
+            << "scripts/plot_reports.py " << out << " draws the figures)\n\n"
             << ex::Table1(*results).ToMarkdown();
   return 0;
 }

@@ -16,13 +16,6 @@
 namespace actioncache::experiment {
 namespace {
 
-bool IsPng(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  char magic[8] = {};
-  in.read(magic, 8);
-  return in && std::string(magic + 1, 3) == "PNG";
-}
-
 TEST(ExperimentIntegrationTest, RunsTheProtocolAndWritesReports) {
   const std::string dir = testing::MakeTempDir("experiment_it_");
   ExperimentOptions o;
@@ -49,6 +42,7 @@ TEST(ExperimentIntegrationTest, RunsTheProtocolAndWritesReports) {
     EXPECT_EQ(m.runs.size(), 2u) << m.label;
     EXPECT_EQ(m.pooled.episodes, 6) << m.label;
     EXPECT_EQ(m.by_task.size(), 3u) << m.label;
+    EXPECT_EQ(m.by_task_rates.size(), 3u) << m.label;
   }
   EXPECT_DOUBLE_EQ(r->table1[0].pooled.mean_nfe(), 10.0);  // base NFE 10
   EXPECT_DOUBLE_EQ(r->table1[1].pooled.mean_nfe(), 1.0);   // base NFE 1
@@ -85,10 +79,6 @@ TEST(ExperimentIntegrationTest, RunsTheProtocolAndWritesReports) {
     EXPECT_TRUE(std::filesystem::exists(out + "/" + f + ".md")) << f;
     EXPECT_TRUE(std::filesystem::exists(out + "/" + f + ".csv")) << f;
   }
-  for (const char* f : {"replay", "t_hit_sweep", "capacity_sweep",
-                        "table1_by_task"}) {
-    EXPECT_TRUE(IsPng(out + "/" + f + ".png")) << f;
-  }
   std::ifstream md(out + "/report.md");
   std::stringstream text;
   text << md.rdbuf();
@@ -104,12 +94,17 @@ TEST(ExperimentTest, CombineGivesMeanAndSampleStd) {
   a.predicts = b.predicts = 100;
   a.hits = 50;
   b.hits = 70;
-  const Measured m = Combine("x", {a, b}, {});
+  const Measured m = Combine("x", {a, b}, {{a, b}});  // one task
   EXPECT_DOUBLE_EQ(m.sr_mean, 0.7);
   EXPECT_NEAR(m.sr_std, 0.1414213562, 1e-9);
   EXPECT_DOUBLE_EQ(m.hit_mean, 0.6);
   EXPECT_EQ(m.pooled.successes, 14);
   EXPECT_EQ(m.pooled.predicts, 200);
+  ASSERT_EQ(m.by_task.size(), 1u);
+  EXPECT_EQ(m.by_task[0].successes, 14);
+  ASSERT_EQ(m.by_task_rates.size(), 1u);
+  EXPECT_DOUBLE_EQ(m.by_task_rates[0].sr_mean, 0.7);
+  EXPECT_NEAR(m.by_task_rates[0].sr_std, 0.1414213562, 1e-9);
 }
 
 }  // namespace

@@ -68,20 +68,19 @@ class Runner {
   absl::StatusOr<Measured> Measure(const std::string& label,
                                    const std::string& server,
                                    const v1::PredictOptions& p) {
+    const std::vector<std::string> tasks = sim::TaskNames();
     std::vector<fleet::FleetSummary> runs;
-    std::vector<fleet::EpisodeResult> all;
+    std::vector<std::vector<fleet::FleetSummary>> task_runs(tasks.size());
     for (int n = 0; n < o_.noise_seeds; ++n) {
       ASSIGN_OR_RETURN(std::vector<fleet::EpisodeResult> e,
                        Fleet(server, p, o_.eval_seed, o_.eval_episodes,
                              1000 + 17 * n));
       runs.push_back(fleet::Summarise(e));
-      all.insert(all.end(), e.begin(), e.end());
+      for (size_t t = 0; t < tasks.size(); ++t) {
+        task_runs[t].push_back(fleet::Summarise(e, tasks[t]));
+      }
     }
-    std::vector<fleet::FleetSummary> by_task;
-    for (const std::string& t : sim::TaskNames()) {
-      by_task.push_back(fleet::Summarise(all, t));
-    }
-    Measured m = Combine(label, std::move(runs), by_task);
+    Measured m = Combine(label, std::move(runs), task_runs);
     log_ << absl::StrFormat(
                 "%-34s SR %5.1f%% +- %4.1f  hit %5.1f%%  head %6.0f us\n",
                 label, 100 * m.sr_mean, 100 * m.sr_std, 100 * m.hit_mean,
@@ -113,6 +112,10 @@ class Runner {
   int runs_ = 0;
 };
 
+// The sweeps take Table 1's N_hit = 1 row (table1[3]) for their point at
+// o.t_hit and o.capacity.
+static_assert(kSweepNHit == 1);
+
 // Table 1 and the T_hit sweep of the outputs-key namespace.
 absl::Status MainStudy(const ExperimentOptions& o, Runner& run,
                        ExperimentResults& r) {
@@ -129,7 +132,7 @@ absl::Status MainStudy(const ExperimentOptions& o, Runner& run,
     Measured m = r.table1[3];  // N_hit = 1 at o.t_hit
     if (t != o.t_hit) {
       ASSIGN_OR_RETURN(m, run.Measure(absl::StrFormat("keys=outputs T_hit=%.2f", t),
-                                      "main", CacheOptions(t, 1)));
+                                      "main", CacheOptions(t, kSweepNHit)));
     }
     r.t_sweep_outputs.push_back({t, m});
   }
@@ -165,7 +168,7 @@ absl::Status InputsStudy(const ExperimentOptions& o, Services& s, Runner& run,
   for (float t : o.t_hits) {
     ASSIGN_OR_RETURN(Measured m,
                      run.Measure(absl::StrFormat("keys=inputs T_hit=%.2f", t),
-                                 "inputs", CacheOptions(t, 1)));
+                                 "inputs", CacheOptions(t, kSweepNHit)));
     r.t_sweep_inputs.push_back({t, m});
   }
   return s.StopPolicyServer("inputs");
@@ -179,7 +182,7 @@ absl::Status CapacityStudy(const ExperimentOptions& o, Services& s,
     RETURN_IF_ERROR(run.Prefill(name).status());
     ASSIGN_OR_RETURN(Measured m,
                      run.Measure(absl::StrCat("capacity C=", c), name,
-                                 CacheOptions(o.t_hit, 1)));
+                                 CacheOptions(o.t_hit, kSweepNHit)));
     r.capacity_sweep.push_back({static_cast<double>(c), m});
     RETURN_IF_ERROR(s.StopPolicyServer(name));
   }
@@ -189,25 +192,35 @@ absl::Status CapacityStudy(const ExperimentOptions& o, Services& s,
 
 }  // namespace
 
-Measured Combine(std::string label, std::vector<fleet::FleetSummary> runs,
-                 const std::vector<fleet::FleetSummary>& by_task) {
-  Measured m;
-  m.label = std::move(label);
-  m.by_task = by_task;
+Rates RatesOf(const std::vector<fleet::FleetSummary>& runs) {
+  Rates r;
   for (const fleet::FleetSummary& s : runs) {
-    m.pooled += s;
-    m.sr_mean += s.success_rate() / runs.size();
-    m.hit_mean += s.hit_rate() / runs.size();
+    r.sr_mean += s.success_rate() / runs.size();
+    r.hit_mean += s.hit_rate() / runs.size();
   }
   if (runs.size() > 1) {
     for (const fleet::FleetSummary& s : runs) {
-      m.sr_std += std::pow(s.success_rate() - m.sr_mean, 2);
-      m.hit_std += std::pow(s.hit_rate() - m.hit_mean, 2);
+      r.sr_std += std::pow(s.success_rate() - r.sr_mean, 2);
+      r.hit_std += std::pow(s.hit_rate() - r.hit_mean, 2);
     }
-    m.sr_std = std::sqrt(m.sr_std / (runs.size() - 1));
-    m.hit_std = std::sqrt(m.hit_std / (runs.size() - 1));
+    r.sr_std = std::sqrt(r.sr_std / (runs.size() - 1));
+    r.hit_std = std::sqrt(r.hit_std / (runs.size() - 1));
   }
+  return r;
+}
+
+Measured Combine(std::string label, std::vector<fleet::FleetSummary> runs,
+                 const std::vector<std::vector<fleet::FleetSummary>>& task_runs) {
+  Measured m;
+  static_cast<Rates&>(m) = RatesOf(runs);
+  m.label = std::move(label);
+  for (const fleet::FleetSummary& s : runs) m.pooled += s;
   m.runs = std::move(runs);
+  for (const std::vector<fleet::FleetSummary>& t : task_runs) {
+    m.by_task.emplace_back();
+    for (const fleet::FleetSummary& s : t) m.by_task.back() += s;
+    m.by_task_rates.push_back(RatesOf(t));
+  }
   return m;
 }
 

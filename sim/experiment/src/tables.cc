@@ -25,6 +25,14 @@ void AddRow(Table& t, std::vector<std::string> cells) {
   t.AddRow(std::move(cells)).IgnoreError();  // widths match the headers
 }
 
+// "mean ± std" over noise seeds, in %.
+std::string SrPercent(const Rates& r) {
+  return MeanStd(100 * r.sr_mean, 100 * r.sr_std, 1);
+}
+std::string HitPercent(const Rates& r) {
+  return MeanStd(100 * r.hit_mean, 100 * r.hit_std, 1);
+}
+
 }  // namespace
 
 Table Table1(const ExperimentResults& r) {
@@ -40,11 +48,11 @@ Table Table1(const ExperimentResults& r) {
     auto speedup = [&](double us) {
       return us > 0 ? absl::StrFormat("%.1fx", base / us) : std::string("-");
     };
-    AddRow(t, {m.label, MeanStd(100 * m.sr_mean, 100 * m.sr_std, 1),
+    AddRow(t, {m.label, SrPercent(m),
                Fixed(Ms(s.mean_head_us()), 2),
                s.hits ? Fixed(Ms(hit), 2) : "-", s.hits ? speedup(hit) : "-",
                Fixed(Ms(all), 2), speedup(all),
-               cached ? MeanStd(100 * m.hit_mean, 100 * m.hit_std, 1) : "-",
+               cached ? HitPercent(m) : "-",
                cached ? Fixed(s.mean_top1_similarity(), 3) : "-",
                Fixed(s.mean_nfe(), 2)});
   }
@@ -56,10 +64,10 @@ Table Table1ByTask(const ExperimentResults& r) {
   const std::vector<std::string> tasks = sim::TaskNames();
   for (const Measured& m : r.table1) {
     for (size_t i = 0; i < m.by_task.size() && i < tasks.size(); ++i) {
-      const fleet::FleetSummary& s = m.by_task[i];
-      AddRow(t, {m.label, tasks[i], std::to_string(s.episodes),
-                 Fixed(100 * s.success_rate(), 1),
-                 Fixed(100 * s.hit_rate(), 1)});
+      const Rates& rates = m.by_task_rates[i];
+      AddRow(t, {m.label, tasks[i], std::to_string(m.by_task[i].episodes),
+                 SrPercent(rates),
+                 m.pooled.lookups > 0 ? HitPercent(rates) : "-"});
     }
   }
   return t;
@@ -106,26 +114,24 @@ Table NearReplayTable(const ExperimentResults& r) {
 }
 
 Table SweepTable(const ExperimentResults& r) {
-  Table t({"keys", "T_hit", "SR %", "hit rate %", "top-1 sim"});
+  Table t({"keys", "C", "N_hit", "T_hit", "SR %", "hit rate %", "top-1 sim"});
   for (const auto& [name, sweep] :
        {std::pair{"encoder outputs", &r.t_sweep_outputs},
         std::pair{"encoder inputs", &r.t_sweep_inputs}}) {
     for (const SweepPoint& p : *sweep) {
-      AddRow(t, {name, Fixed(p.x, 2),
-                 MeanStd(100 * p.m.sr_mean, 100 * p.m.sr_std, 1),
-                 MeanStd(100 * p.m.hit_mean, 100 * p.m.hit_std, 1),
-                 Fixed(p.m.pooled.mean_top1_similarity(), 3)});
+      AddRow(t, {name, std::to_string(r.options.capacity),
+                 std::to_string(kSweepNHit), Fixed(p.x, 2), SrPercent(p.m),
+                 HitPercent(p.m), Fixed(p.m.pooled.mean_top1_similarity(), 3)});
     }
   }
   return t;
 }
 
 Table CapacityTable(const ExperimentResults& r) {
-  Table t({"C", "T_hit", "SR %", "hit rate %", "top-1 sim"});
+  Table t({"C", "N_hit", "T_hit", "SR %", "hit rate %", "top-1 sim"});
   for (const SweepPoint& p : r.capacity_sweep) {
-    AddRow(t, {absl::StrFormat("%.0f", p.x), Fixed(r.options.t_hit, 2),
-               MeanStd(100 * p.m.sr_mean, 100 * p.m.sr_std, 1),
-               MeanStd(100 * p.m.hit_mean, 100 * p.m.hit_std, 1),
+    AddRow(t, {absl::StrFormat("%.0f", p.x), std::to_string(kSweepNHit),
+               Fixed(r.options.t_hit, 2), SrPercent(p.m), HitPercent(p.m),
                Fixed(p.m.pooled.mean_top1_similarity(), 3)});
   }
   return t;

@@ -30,12 +30,19 @@ bool IsNumber(absl::string_view s) {
   return !s.empty() && absl::SimpleAtod(s, &unused);
 }
 
+std::vector<absl::string_view> SplitPlusMinus(absl::string_view cell) {
+  return absl::StrSplit(cell, absl::MaxSplits(kPlusMinus, 1));
+}
+
 // "12", "-0.5", "81.7%", "81.7 ± 3.2", "81.7 ± 3.2%".
 bool IsNumericCell(absl::string_view cell) {
   if (!cell.empty() && cell.back() == '%') cell.remove_suffix(1);
-  const std::vector<absl::string_view> parts =
-      absl::StrSplit(cell, absl::MaxSplits(kPlusMinus, 1));
+  const std::vector<absl::string_view> parts = SplitPlusMinus(cell);
   return std::all_of(parts.begin(), parts.end(), IsNumber);
+}
+
+bool IsMeanStd(absl::string_view cell) {
+  return SplitPlusMinus(cell).size() == 2 && IsNumericCell(cell);
 }
 
 std::string MarkdownCell(absl::string_view cell) {
@@ -108,6 +115,35 @@ std::string CsvRecord(const std::vector<std::string>& fields) {
   return line + "\n";
 }
 
+// Columns with a "mean ± std" body cell.
+std::vector<bool> MeanStdColumns(
+    const std::vector<std::vector<std::string>>& rows, size_t n) {
+  std::vector<bool> spread(n, false);
+  for (const auto& row : rows) {
+    for (size_t c = 0; c < n; ++c) spread[c] = spread[c] || IsMeanStd(row[c]);
+  }
+  return spread;
+}
+
+// `cells` with each spread column's cell split into mean and std (or
+// the cell and "" where it is not "mean ± std").
+std::vector<std::string> SplitSpreads(const std::vector<std::string>& cells,
+                                      const std::vector<bool>& spread) {
+  std::vector<std::string> out;
+  for (size_t c = 0; c < cells.size(); ++c) {
+    if (!spread[c]) {
+      out.push_back(cells[c]);
+    } else if (!IsMeanStd(cells[c])) {
+      out.insert(out.end(), {cells[c], ""});
+    } else {
+      for (absl::string_view part : SplitPlusMinus(cells[c])) {
+        out.emplace_back(absl::StripAsciiWhitespace(part));
+      }
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 Table::Table(std::vector<std::string> headers) : headers_(std::move(headers)) {}
@@ -149,8 +185,14 @@ std::string Table::ToMarkdown() const {
 }
 
 std::string Table::ToCsv() const {
-  std::string out = CsvRecord(headers_);
-  for (const auto& row : rows_) out += CsvRecord(row);
+  const std::vector<bool> spread = MeanStdColumns(rows_, headers_.size());
+  std::vector<std::string> headers;
+  for (size_t c = 0; c < headers_.size(); ++c) {
+    headers.push_back(headers_[c]);
+    if (spread[c]) headers.push_back(headers_[c] + " std");
+  }
+  std::string out = CsvRecord(headers);
+  for (const auto& row : rows_) out += CsvRecord(SplitSpreads(row, spread));
   return out;
 }
 

@@ -61,13 +61,22 @@ struct ExperimentOptions {
   bool near_cache_rows = true;
 };
 
+// N_hit of the T_hit and capacity sweeps.
+inline constexpr int kSweepNHit = 1;
+
+// Success and hit rate: mean and sample standard deviation over runs.
+struct Rates {
+  double sr_mean = 0, sr_std = 0, hit_mean = 0, hit_std = 0;
+};
+Rates RatesOf(const std::vector<fleet::FleetSummary>& runs);
+
 // One condition measured over several noise seeds.
-struct Measured {
+struct Measured : Rates {
   std::string label;
   std::vector<fleet::FleetSummary> runs;  // one per noise seed
   fleet::FleetSummary pooled;             // all runs together
   std::vector<fleet::FleetSummary> by_task;  // pooled, per task
-  double sr_mean = 0, sr_std = 0, hit_mean = 0, hit_std = 0;
+  std::vector<Rates> by_task_rates;          // per task, over noise seeds
 };
 
 struct SweepPoint {
@@ -109,9 +118,10 @@ struct ExperimentResults {
 absl::StatusOr<ExperimentResults> RunExperiment(const ExperimentOptions& o,
                                                 std::ostream& log);
 
-// Mean and sample standard deviation of the runs' success and hit rates.
+// The runs pooled, with the mean and sample standard deviation of their
+// success and hit rates; `task_runs[t]` holds task t's part of each run.
 Measured Combine(std::string label, std::vector<fleet::FleetSummary> runs,
-                 const std::vector<fleet::FleetSummary>& by_task);
+                 const std::vector<std::vector<fleet::FleetSummary>>& task_runs);
 
 }  // namespace actioncache::experiment
 

@@ -42,7 +42,10 @@ class Table {
 
   // RFC 4180: a field holding ',', '"', CR or LF is quoted and its quotes
   // doubled. Records end with "\n" (not CRLF) so files diff cleanly; RFC
-  // readers (Python csv, pandas, spreadsheets) accept both.
+  // readers (Python csv, pandas, spreadsheets) accept both. A column with
+  // a "mean ± std" body cell (MeanStd) becomes two: "<header>" with the
+  // means and "<header> std" with the stds, so that every field is one
+  // number; its other cells ("-") stay in the first, the second empty.
   std::string ToCsv() const;
 
  private:
