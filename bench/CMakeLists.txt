@@ -41,7 +41,8 @@ endif()
 
 if(ACTIONCACHE_WITH_TORCH AND ACTIONCACHE_BUILD_SERVICES)
   add_executable(make_bench_policy models/make_bench_policy.cc)
-  target_link_libraries(make_bench_policy PRIVATE ${TORCH_LIBRARIES})
+  target_link_libraries(make_bench_policy PRIVATE ac_engine_torch
+    ${TORCH_LIBRARIES})
   target_include_directories(make_bench_policy PRIVATE ${TORCH_INCLUDE_DIRS})
   add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/bench_policy.pt
     COMMAND make_bench_policy ${CMAKE_CURRENT_BINARY_DIR}/bench_policy.pt

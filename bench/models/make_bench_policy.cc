@@ -14,7 +14,11 @@
 
 #include <iostream>
 
+#include "actioncache/engine/model_contract.h"
+
 namespace {
+
+namespace engine = actioncache::engine;
 
 void AddLinear(torch::jit::Module& m, const std::string& name, int64_t in,
                int64_t out) {
@@ -23,24 +27,16 @@ void AddLinear(torch::jit::Module& m, const std::string& name, int64_t in,
   m.register_parameter(name + "_b", torch::zeros({out}), false);
 }
 
-void AddMetadata(torch::jit::Module& m) {
-  m.register_attribute("model_name", c10::StringType::get(),
-                       std::string("bench-flow-policy"));
-  m.register_attribute("action_horizon", c10::IntType::get(), int64_t{50});
-  m.register_attribute("action_dim", c10::IntType::get(), int64_t{6});
-  m.register_attribute("num_steps", c10::IntType::get(), int64_t{10});
-  m.register_attribute("time_convention", c10::StringType::get(),
-                       std::string("noise_at_1"));
-  auto spec_type = c10::ListType::create(c10::TupleType::create(
-      {c10::StringType::get(), c10::StringType::get(),
-       c10::ListType::ofInts()}));
-  c10::impl::GenericList spec(spec_type->getElementType());
-  spec.push_back(c10::ivalue::Tuple::create(
-      {std::string("state"), std::string("float32"), c10::List<int64_t>({32})}));
-  spec.push_back(c10::ivalue::Tuple::create(
-      {std::string("camera"), std::string("uint8"),
-       c10::List<int64_t>({64, 64, 3})}));
-  m.register_attribute("observation_spec", spec_type, spec);
+engine::ModelContract Contract() {
+  engine::ModelContract c;
+  c.model_name = "bench-flow-policy";
+  c.action_horizon = 50;
+  c.action_dim = 6;
+  c.num_steps = 10;
+  c.time_convention = engine::TimeConvention::kNoiseAt1;
+  c.observation_spec = {{"state", engine::DType::kFloat32, {32}},
+                        {"camera", engine::DType::kUInt8, {64, 64, 3}}};
+  return c;
 }
 
 }  // namespace
@@ -52,7 +48,10 @@ int main(int argc, char** argv) {
   }
   torch::manual_seed(2024);
   torch::jit::Module m("BenchPolicy");
-  AddMetadata(m);
+  if (const auto s = engine::SetContractAttributes(Contract(), m); !s.ok()) {
+    std::cerr << s << "\n";
+    return 1;
+  }
   AddLinear(m, "cond", 12320, 512);
   AddLinear(m, "in", 300 + 512 + 1, 1024);
   AddLinear(m, "h1", 1024, 1024);

@@ -42,11 +42,13 @@ else()
 endif()
 
 # ac_engine_torch: the model backends, TorchScript and (LibTorch >= 2.6)
-# AOTInductor, and LoadModelFile. The only target that compiles against
-# LibTorch headers.
+# AOTInductor, LoadModelFile, and SetContractAttributes for the models
+# built in C++. With the trainer and those model writers, the only code
+# that compiles against LibTorch headers.
 if(ACTIONCACHE_WITH_TORCH)
   add_library(ac_engine_torch src/model_file.cc src/torch_support.cc
-    src/torchscript_backend.cc src/torchscript_metadata.cc)
+    src/torchscript_backend.cc src/torchscript_metadata.cc
+    src/model_contract.cc)
   if(Torch_VERSION VERSION_GREATER_EQUAL 2.6)
     target_sources(ac_engine_torch PRIVATE src/aoti_backend.cc)
     target_compile_definitions(ac_engine_torch PRIVATE AC_WITH_AOTI)

@@ -1,10 +1,16 @@
 # ac_trainer: trains the demo flow policy on expert demonstrations with
 # LibTorch and saves it as TorchScript; train_policy is its command line.
-add_library(ac_trainer src/flow_policy.cc)
+# By job: the TorchScript source (policy_script), the module
+# (policy_model), training (training, demo_batch, warm_start), re-keying
+# (rekey) and the encoder's fixed terms (encoder_terms). The model
+# contract's attributes come from the TorchScript backend (model_contract.h).
+add_library(ac_trainer src/policy_script.cc src/policy_model.cc
+  src/demo_batch.cc src/warm_start.cc src/training.cc src/rekey.cc
+  src/encoder_terms.cc)
 target_include_directories(ac_trainer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${TORCH_INCLUDE_DIRS})
 target_link_libraries(ac_trainer PUBLIC ac_sim absl::status absl::statusor
-  PRIVATE ${TORCH_LIBRARIES} absl::strings absl::str_format)
+  PRIVATE ac_engine_torch ${TORCH_LIBRARIES} absl::strings absl::str_format)
 
 # ac_corrections: a trained policy runs the tasks in process through the
 # engine and the expert labels what it visits (DAgger), or draws chunks

@@ -2,17 +2,23 @@
 # Debian's python3-torch), one built in C++ with torch::jit::Module.
 find_program(AC_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 set(AC_TEST_MODELS ${CMAKE_CURRENT_BINARY_DIR})
+# The Python writers set the contract's attributes through this helper.
+set(AC_CONTRACT_PY ${PROJECT_SOURCE_DIR}/client/python/actioncache/contract.py)
 
 add_executable(make_cpp_policy make_cpp_policy.cc)
-target_link_libraries(make_cpp_policy PRIVATE ${TORCH_LIBRARIES})
+target_link_libraries(make_cpp_policy PRIVATE ac_engine_torch ${TORCH_LIBRARIES})
 target_include_directories(make_cpp_policy PRIVATE ${TORCH_INCLUDE_DIRS})
 
-add_custom_command(
-  OUTPUT ${AC_TEST_MODELS}/python_policy.pt
-  COMMAND ${AC_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/make_python_policy.py
-          ${AC_TEST_MODELS}/python_policy.pt
-  DEPENDS make_python_policy.py
-  COMMENT "torch.jit.save python_policy.pt")
+# The Python test policy, and the C++ one's twin (its contract set by the
+# Python helper).
+foreach(model python_policy contract_twin)
+  add_custom_command(
+    OUTPUT ${AC_TEST_MODELS}/${model}.pt
+    COMMAND ${AC_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/make_${model}.py
+            ${AC_TEST_MODELS}/${model}.pt
+    DEPENDS make_${model}.py ${AC_CONTRACT_PY}
+    COMMENT "torch.jit.save ${model}.pt")
+endforeach()
 add_custom_command(
   OUTPUT ${AC_TEST_MODELS}/cpp_policy.pt
   COMMAND make_cpp_policy ${AC_TEST_MODELS}/cpp_policy.pt
@@ -37,7 +43,7 @@ if(SENTENCEPIECE_FOUND AND AC_SPM_TRAIN)
     OUTPUT ${AC_TOKEN_MODEL_FILES}
     COMMAND ${AC_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/make_token_policy.py
             ${AC_TEST_MODELS}
-    DEPENDS make_token_policy.py
+    DEPENDS make_token_policy.py ${AC_CONTRACT_PY}
     COMMENT "spm_train + torch.jit.save token_policy.pt")
   # The pi0-shaped reference VLA (models/reference_vla), exported through
   # client/python/actioncache/export.py: pi0 with the state in its key,
@@ -45,7 +51,8 @@ if(SENTENCEPIECE_FOUND AND AC_SPM_TRAIN)
   set(AC_VLA_DIR ${PROJECT_SOURCE_DIR}/models/reference_vla)
   set(AC_VLA_SOURCES ${AC_VLA_DIR}/export_reference_vla.py
       ${AC_VLA_DIR}/pi0_reference.py ${AC_VLA_DIR}/stages.py
-      ${PROJECT_SOURCE_DIR}/client/python/actioncache/export.py)
+      ${PROJECT_SOURCE_DIR}/client/python/actioncache/export.py
+      ${AC_CONTRACT_PY})
   foreach(vla "reference_vla" "reference_vla_pi05" "reference_vla_nostate")
     set(args)
     if(vla STREQUAL "reference_vla_pi05")
@@ -71,11 +78,11 @@ add_custom_command(
   COMMAND ${AC_SYSTEM_PYTHON}
           ${CMAKE_CURRENT_SOURCE_DIR}/make_contract_check_policies.py
           ${AC_TEST_MODELS}
-  DEPENDS make_contract_check_policies.py
+  DEPENDS make_contract_check_policies.py ${AC_CONTRACT_PY}
   COMMENT "torch.jit.save the contract-check policies")
 add_custom_target(test_models ALL DEPENDS
   ${AC_TEST_MODELS}/python_policy.pt ${AC_TEST_MODELS}/cpp_policy.pt
-  ${AC_TEST_MODELS}/cpp_policy_retrained.pt ${AC_TOKEN_MODEL_FILES}
+  ${AC_TEST_MODELS}/contract_twin.pt ${AC_TEST_MODELS}/cpp_policy_retrained.pt ${AC_TOKEN_MODEL_FILES}
   ${AC_TEST_MODELS}/state_key_liar.pt ${AC_TEST_MODELS}/kv_without_mask.pt
   ${AC_TEST_MODELS}/scaled_actions.pt ${AC_TEST_MODELS}/bad_action_map.pt)
 set(AC_TEST_MODELS ${AC_TEST_MODELS} PARENT_SCOPE)

@@ -18,32 +18,30 @@ Usage: python3 make_contract_check_policies.py OUT_DIR
 """
 import os
 import sys
-from typing import Dict, List, Tuple
+from typing import Dict, List
 
 import torch
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, "..", "..", "client", "python"))
+
+from actioncache.contract import (ModelContract,  # noqa: E402
+                                  set_contract_attributes)
 
 Tensor = torch.Tensor
 
 
 class CheckPolicy(torch.nn.Module):
-    model_name: str
-    action_horizon: int
-    action_dim: int
-    num_steps: int
-    time_convention: str
-    observation_spec: List[Tuple[str, str, List[int]]]
     state_in_key: bool
     with_mask: bool
 
     def __init__(self, name: str, with_mask: bool):
         super().__init__()
-        self.model_name = name
-        self.action_horizon = 4
-        self.action_dim = 3
-        self.num_steps = 4
-        self.time_convention = "noise_at_1"
-        self.observation_spec = [("state", "float32", [4]),
-                                 ("camera", "uint8", [8, 8, 3])]
+        set_contract_attributes(self, ModelContract(
+            model_name=name, action_horizon=4, action_dim=3, num_steps=4,
+            time_convention="noise_at_1",
+            observation_spec=[("state", "float32", [4]),
+                              ("camera", "uint8", [8, 8, 3])]))
         self.state_in_key = True
         self.with_mask = with_mask
 

@@ -8,29 +8,27 @@ The model is analytic so tests can check its numbers exactly:
 
 Usage: python3 make_python_policy.py OUT.pt
 """
+import os
 import sys
-from typing import Dict, List, Tuple
+from typing import Dict
 
 import torch
 
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, "..", "..", "client", "python"))
+
+from actioncache.contract import (ModelContract,  # noqa: E402
+                                  set_contract_attributes)
+
 
 class PythonPolicy(torch.nn.Module):
-    model_name: str
-    action_horizon: int
-    action_dim: int
-    num_steps: int
-    time_convention: str
-    observation_spec: List[Tuple[str, str, List[int]]]
-
     def __init__(self):
         super().__init__()
-        self.model_name = "python-test-policy"
-        self.action_horizon = 4
-        self.action_dim = 2
-        self.num_steps = 10
-        self.time_convention = "noise_at_1"
-        self.observation_spec = [("state", "float32", [4]),
-                                 ("camera", "uint8", [8, 8, 3])]
+        set_contract_attributes(self, ModelContract(
+            model_name="python-test-policy", action_horizon=4, action_dim=2,
+            num_steps=10, time_convention="noise_at_1",
+            observation_spec=[("state", "float32", [4]),
+                              ("camera", "uint8", [8, 8, 3])]))
 
     @torch.jit.export
     def encode(self, obs: Dict[str, torch.Tensor],

@@ -26,11 +26,17 @@ Usage: python3 make_token_policy.py OUT_DIR
 import os
 import subprocess
 import sys
-from typing import Dict, List, Tuple
+from typing import Dict, List
 
 import numpy as np
 import sentencepiece
 import torch
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, "..", "..", "client", "python"))
+
+from actioncache.contract import (ModelContract,  # noqa: E402
+                                  set_contract_attributes)
 
 PROMPT_LENGTH = 12
 CORPUS = [
@@ -45,27 +51,20 @@ SAMPLES = ["press the red button", "open the drawer",
 
 
 class TokenPolicy(torch.nn.Module):
-    model_name: str
-    action_horizon: int
-    action_dim: int
-    num_steps: int
-    time_convention: str
-    observation_spec: List[Tuple[str, str, List[int]]]
     tokenizer: str
     prompt_length: int
     pad_token_id: int
     add_bos: bool
 
-    def __init__(self):
+    def __init__(self, name: str = "token-test-policy", action_dim: int = 3,
+                 prompt_length: int = PROMPT_LENGTH):
         super().__init__()
-        self.model_name = "token-test-policy"
-        self.action_horizon = 4
-        self.action_dim = 3
-        self.num_steps = 4
-        self.time_convention = "noise_at_0"
-        self.observation_spec = [("state", "float32", [4])]
+        set_contract_attributes(self, ModelContract(
+            model_name=name, action_horizon=4, action_dim=action_dim,
+            num_steps=4, time_convention="noise_at_0",
+            observation_spec=[("state", "float32", [4])]))
         self.tokenizer = "token_policy.spm.model"
-        self.prompt_length = PROMPT_LENGTH
+        self.prompt_length = prompt_length
         self.pad_token_id = 0
         self.add_bos = True
 
@@ -99,10 +98,8 @@ class TemplatePolicy(TokenPolicy):
     prompt_state_offset: List[float]
 
     def __init__(self):
-        super().__init__()
-        self.model_name = "template-test-policy"
-        self.action_dim = 10
-        self.prompt_length = 40
+        super().__init__("template-test-policy", action_dim=10,
+                         prompt_length=40)
         self.prompt_template = TEMPLATE
         self.prompt_state_input = "state"
         self.prompt_state_bins = 256

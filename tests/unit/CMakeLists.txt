@@ -20,6 +20,7 @@ if(ACTIONCACHE_WITH_TORCH)
     AC_PYTHON_POLICY="${AC_TEST_MODELS}/python_policy.pt"
     AC_CPP_POLICY="${AC_TEST_MODELS}/cpp_policy.pt"
     AC_CPP_POLICY_RETRAINED="${AC_TEST_MODELS}/cpp_policy_retrained.pt"
+    AC_CONTRACT_TWIN="${AC_TEST_MODELS}/contract_twin.pt"
     AC_TEST_MODELS="${AC_TEST_MODELS}")
   ac_add_test(reference_vla_test SOURCES reference_vla_test.cc
     LIBS ac_engine_torch absl::strings absl::str_format)
@@ -39,6 +40,8 @@ ac_add_test(render_test SOURCES render_test.cc LIBS ac_sim)
 if(ACTIONCACHE_WITH_TORCH)
   ac_add_test(trainer_test SOURCES trainer_test.cc LIBS ac_trainer ac_corrections
     ac_engine_torch)
+  ac_add_test(policy_variants_test SOURCES policy_variants_test.cc
+    LIBS ac_trainer ac_corrections ac_engine_torch)
   ac_add_test(trainer_hits_test SOURCES trainer_hits_test.cc LIBS ac_trainer
     ac_corrections ac_engine_torch)
   target_compile_definitions(trainer_hits_test PRIVATE

@@ -1,6 +1,7 @@
 // The TorchScript backend on two analytic models: one written in Python
 // and saved with torch.jit.save, one built in C++. Both must load and
-// serve unchanged; their outputs are checked against closed forms.
+// serve unchanged; their outputs are checked against closed forms. And
+// the C++ model's Python twin: both contract helpers write the same.
 #include "actioncache/engine/torchscript_backend.h"
 
 #include <dlfcn.h>
@@ -139,6 +140,44 @@ TEST(TorchScriptBackendTest, CppBuiltModelServes) {
   ASSERT_TRUE(m->Velocity(**enc, rows, x, tau, absl::MakeSpan(v)).ok());
   EXPECT_FLOAT_EQ(v[0], 2 * (3 - 1) * 0.5f);
   EXPECT_FLOAT_EQ(v[2], 0.0f);
+}
+
+// The C++ test policy and its twin written in Python set one contract,
+// each through its language's helper (model_contract.h,
+// actioncache/contract.py): the backend reads the same metadata from
+// both, and the same weights and answers.
+TEST(TorchScriptBackendTest, BothContractHelpersWriteWhatTheBackendReads) {
+  auto cpp = Load(AC_CPP_POLICY);
+  auto twin = Load(AC_CONTRACT_TWIN);
+  ASSERT_TRUE(cpp && twin);
+  const ModelInfo& a = cpp->info();
+  const ModelInfo& b = twin->info();
+  EXPECT_EQ(a.model_name, b.model_name);
+  EXPECT_EQ(a.action_horizon, b.action_horizon);
+  EXPECT_EQ(a.action_dim, b.action_dim);
+  EXPECT_EQ(a.num_steps, b.num_steps);
+  EXPECT_EQ(a.time_convention, b.time_convention);
+  EXPECT_EQ(a.key_source_dim, b.key_source_dim);
+  EXPECT_EQ(a.weights_digest, b.weights_digest);
+  ASSERT_EQ(a.observation_spec.size(), b.observation_spec.size());
+  for (size_t i = 0; i < a.observation_spec.size(); ++i) {
+    EXPECT_EQ(a.observation_spec[i].name, b.observation_spec[i].name);
+    EXPECT_EQ(a.observation_spec[i].dtype, b.observation_spec[i].dtype);
+    EXPECT_EQ(a.observation_spec[i].shape, b.observation_spec[i].shape);
+  }
+  Observation o;
+  o.tensors["state"] = Floats({3, 1, 0}, {3});
+  const Observation* batch[] = {&o};
+  const int rows[] = {0};
+  const std::vector<float> x = {1, 2, 3};
+  const float tau[] = {0.25f};
+  std::vector<float> va(3), vb(3);
+  for (auto [model, v] : {std::pair{cpp.get(), &va}, std::pair{twin.get(), &vb}}) {
+    auto enc = model->Encode(batch);
+    ASSERT_TRUE(enc.ok()) << enc.status();
+    ASSERT_TRUE(model->Velocity(**enc, rows, x, tau, absl::MakeSpan(*v)).ok());
+  }
+  EXPECT_EQ(va, vb);
 }
 
 // Where LibTorch runs on OpenBLAS, blas_threads sets OpenBLAS's pool, which

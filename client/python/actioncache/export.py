@@ -36,20 +36,17 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 import torch
 
+from actioncache.contract import ModelContract, set_contract_attributes
+
 Tensor = torch.Tensor
 KV_PREFIX = "kv."
 PAD_MASK = "prefix_pad_mask"
 
 
 @dataclasses.dataclass
-class ContractMetadata:
-    """The model contract's attributes (README, "Model contract")."""
-    model_name: str
-    action_horizon: int                 # H
-    action_dim: int                     # A, the width velocity() sees
-    num_steps: int                      # N
-    time_convention: str                # "noise_at_0" or "noise_at_1"
-    observation_spec: List[Tuple[str, str, List[int]]]
+class ContractMetadata(ModelContract):
+    """The model contract's attributes (README, "Model contract"): the
+    required ones (ModelContract), then the optional ones."""
     output_action_dim: int = 0          # the robot's width; 0: action_dim
     tokenizer: str = ""                 # SentencePiece file beside the model
     prompt_length: int = 0              # L of instruction_tokens
@@ -90,13 +87,7 @@ def unflatten_kv(cond: Dict[str, Tensor], num_layers: int
 
 class _Contract(torch.nn.Module):
     """encode() and velocity() over the traced stages, with the metadata."""
-    model_name: str
-    action_horizon: int
-    action_dim: int
     output_action_dim: int
-    num_steps: int
-    time_convention: str
-    observation_spec: List[Tuple[str, str, List[int]]]
     state_in_key: bool
     action_scale: List[float]
     action_offset: List[float]
@@ -106,13 +97,8 @@ class _Contract(torch.nn.Module):
         super().__init__()
         self.prefix = prefix
         self.step = step
-        self.model_name = meta.model_name
-        self.action_horizon = meta.action_horizon
-        self.action_dim = meta.action_dim
+        set_contract_attributes(self, meta)
         self.output_action_dim = meta.output_action_dim or meta.action_dim
-        self.num_steps = meta.num_steps
-        self.time_convention = meta.time_convention
-        self.observation_spec = meta.observation_spec
         self.state_in_key = meta.state_in_key
         self.action_scale = [float(v) for v in meta.action_scale]
         self.action_offset = [float(v) for v in meta.action_offset]
@@ -132,10 +118,6 @@ class _Contract(torch.nn.Module):
 
 
 class _TokenContract(_Contract):
-    # TorchScript reads a subclass's own annotations only: empty lists need
-    # theirs repeated.
-    action_scale: List[float]
-    action_offset: List[float]
     tokenizer: str
     prompt_length: int
     pad_token_id: int
