@@ -71,6 +71,14 @@ if(AC_KUBECTL AND AC_DOCKER_COMPOSE AND ACTIONCACHE_BUILD_SERVICES AND
   set_tests_properties(deploy_flags_test PROPERTIES LABELS unit)
 endif()
 
+# The one committed model file matches its note and recipe in
+# models/README.md (scripts/check_models.py).
+find_program(AC_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+add_test(NAME models_check_test
+         COMMAND ${AC_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/check_models.py
+                 --repo=${PROJECT_SOURCE_DIR})
+set_tests_properties(models_check_test PROPERTIES LABELS unit)
+
 # docs/CONFIGURATION.md lists every flag of every binary with the default
 # and help its --helpfull gives (scripts/flag_docs.py --write regenerates).
 if(ACTIONCACHE_BUILD_SERVICES AND ACTIONCACHE_WITH_TORCH)
