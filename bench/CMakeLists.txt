@@ -25,7 +25,7 @@ endif()
 if(ACTIONCACHE_BUILD_SERVICES)
   add_executable(near_cache_bench near_cache_bench.cc)
   target_link_libraries(near_cache_bench PRIVATE ac_cache ac_cache_grpc
-    ac_client ac_rpc absl::flags absl::flags_parse)
+    ac_client ac_rpc ac_rpc_flags absl::flags absl::flags_parse)
 endif()
 
 add_executable(projection_bench projection_bench.cc)
@@ -51,7 +51,7 @@ if(ACTIONCACHE_WITH_TORCH AND ACTIONCACHE_BUILD_SERVICES)
 
   add_executable(predict_bench predict_bench.cc)
   target_link_libraries(predict_bench PRIVATE ac_engine_torch ac_engine
-    ac_cache_grpc ac_client ac_rpc absl::flags absl::flags_parse)
+    ac_cache_grpc ac_client ac_rpc ac_rpc_flags absl::flags absl::flags_parse)
   target_compile_definitions(predict_bench PRIVATE
     AC_BENCH_POLICY="${CMAKE_CURRENT_BINARY_DIR}/bench_policy.pt")
   add_dependencies(predict_bench bench_policy)

@@ -26,6 +26,7 @@
 #include "actioncache/client/remote_cache.h"
 #include "actioncache/common/program_flags.h"
 #include "actioncache/common/splitmix64.h"
+#include "actioncache/rpc/process_tuning.h"
 #include "actioncache/rpc/server_runner.h"
 
 ABSL_FLAG(std::string, replicas, "2,4", "replica counts to measure");
@@ -131,6 +132,7 @@ std::vector<double> TimeLookups(cache::Cache& c,
 int main(int argc, char** argv) {
   actioncache::ParseProgramFlags(argc, argv, "Near cache benchmark",
                                  "_bench.cc");
+  actioncache::rpc::TuneServerProcess();  // as the servers do
   const int d = absl::GetFlag(FLAGS_key_dim);
   cache::CacheOptions options;
   options.db_path = ":memory:";

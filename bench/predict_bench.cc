@@ -24,6 +24,7 @@
 #include "actioncache/common/splitmix64.h"
 #include "actioncache/engine/policy_engine.h"
 #include "actioncache/engine/torchscript_backend.h"
+#include "actioncache/rpc/process_tuning.h"
 #include "actioncache/rpc/server_runner.h"
 
 ABSL_FLAG(double, seconds, 3.0, "duration of each throughput run");
@@ -236,6 +237,7 @@ double Throughput(engine::ModelBackend& model, bool batching, int robots,
 
 int main(int argc, char** argv) {
   absl::ParseCommandLine(argc, argv);
+  actioncache::rpc::TuneServerProcess();  // as policy_server does
   engine::ModelFileOptions to{AC_BENCH_POLICY, "cpu",
                                 absl::GetFlag(FLAGS_threads)};
   to.blas_threads = absl::GetFlag(FLAGS_blas_threads);

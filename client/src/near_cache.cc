@@ -34,7 +34,10 @@ class NearCacheImpl final : public NearCache {
       absl::string_view ns, absl::string_view fingerprint,
       absl::Span<const float> key, const cache::LookupOptions& o) override {
     if (!Local(ns, fingerprint, o)) {
-      return inner().Lookup(ns, fingerprint, key, o);
+      absl::StatusOr<cache::LookupResult> r =
+          inner().Lookup(ns, fingerprint, key, o);
+      if (r.ok()) NoteNotOpen(ns, o, {*r});
+      return r;
     }
     ASSIGN_OR_RETURN(std::vector<cache::LookupResult> r, LookupLocal(key, o));
     return std::move(r[0]);
@@ -44,7 +47,10 @@ class NearCacheImpl final : public NearCache {
       absl::string_view ns, absl::string_view fingerprint,
       absl::Span<const float> keys, const cache::LookupOptions& o) override {
     if (!Local(ns, fingerprint, o)) {
-      return inner().LookupBatch(ns, fingerprint, keys, o);
+      absl::StatusOr<std::vector<cache::LookupResult>> r =
+          inner().LookupBatch(ns, fingerprint, keys, o);
+      if (r.ok()) NoteNotOpen(ns, o, *r);
+      return r;
     }
     return LookupLocal(keys, o);
   }
@@ -94,6 +100,18 @@ class NearCacheImpl final : public NearCache {
     absl::MutexLock lock(&mu_);
     ++lookups_unknown_episode_;
     return false;
+  }
+
+  // The service answered steps of the replicated namespace: those whose
+  // episode it says is not open are answered here from now on, until the
+  // stream says otherwise (a robot predicting outside an episode costs
+  // one call to the service per episode id, not one per Predict).
+  void NoteNotOpen(absl::string_view ns, const cache::LookupOptions& o,
+                   const std::vector<cache::LookupResult>& results) {
+    if (ns != options_.ns) return;
+    for (size_t i = 0; i < o.steps.size() && i < results.size(); ++i) {
+      if (!results[i].episode_open) replica_.NoteNotOpen(o.steps[i].episode_id);
+    }
   }
 
   absl::StatusOr<std::vector<cache::LookupResult>> LookupLocal(

@@ -36,6 +36,7 @@ void NearReplica::SetLayout(int key_dim, int64_t value_size,
   fingerprint_ = fingerprint;
   index_ = std::make_unique<cache::FlatIndex>(key_dim, value_size);
   open_.clear();
+  not_open_.clear();
   cursor_ = {};
   synced_ = false;
 }
@@ -71,6 +72,7 @@ absl::Status NearReplica::Apply(const v1::NamespaceChanges& m, absl::Time now) {
   if (in_snapshot) {
     index_ = std::move(incoming_);
     open_.clear();
+    not_open_.clear();
     for (const v1::EpisodeOwner& e : m.open_episodes()) {
       open_[e.episode_id()] = e.robot_id();
     }
@@ -107,6 +109,7 @@ absl::Status NearReplica::ApplyChange(const v1::NamespaceChange& c) {
       return absl::OkStatus();
     case v1::NamespaceChange::kEpisodeOpened:
       open_[c.episode_opened().episode_id()] = c.episode_opened().robot_id();
+      not_open_.erase(c.episode_opened().episode_id());
       return absl::OkStatus();
     case v1::NamespaceChange::kEpisodeClosed:
       open_.erase(c.episode_closed().episode_id());
@@ -136,6 +139,14 @@ void NearReplica::NoteOpened(const std::string& episode_id,
                              const std::string& robot_id) {
   absl::MutexLock lock(&mu_);
   open_[episode_id] = robot_id;
+  not_open_.erase(episode_id);
+}
+
+void NearReplica::NoteNotOpen(const std::string& episode_id) {
+  absl::MutexLock lock(&mu_);
+  if (open_.contains(episode_id)) return;  // the stream was quicker
+  if (not_open_.size() >= kMaxNotOpen) not_open_.clear();
+  not_open_.insert(episode_id);
 }
 
 bool NearReplica::synced() const {
@@ -181,7 +192,8 @@ bool NearReplica::KnowsEpisodes(
   return std::all_of(steps.begin(), steps.end(),
                      [this](const cache::EpisodeStep& s)
                          ABSL_SHARED_LOCKS_REQUIRED(mu_) {
-                           return open_.contains(s.episode_id);
+                           return open_.contains(s.episode_id) ||
+                                  not_open_.contains(s.episode_id);
                          });
 }
 

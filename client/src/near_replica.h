@@ -16,6 +16,7 @@
 
 #include "absl/base/thread_annotations.h"
 #include "absl/container/flat_hash_map.h"
+#include "absl/container/flat_hash_set.h"
 #include "absl/status/statusor.h"
 #include "absl/synchronization/mutex.h"
 #include "absl/time/time.h"
@@ -56,11 +57,18 @@ class NearReplica {
   // sets episode_open from the open episodes it has seen.
   absl::StatusOr<std::vector<cache::LookupResult>> Lookup(
       absl::Span<const float> keys, const cache::LookupOptions& options);
-  // Whether every step's episode is one this copy has seen open (by any
-  // robot). An episode opened through another policy server reaches the
-  // copy a little after its StartEpisode returned; until then only the
-  // service can say whether a step may be staged.
+  // Whether this copy can say if every step's episode is open: it has
+  // seen the episode open (by any robot), or the service said it was not
+  // since the copy last heard of it. An episode opened through another
+  // policy server reaches the copy a little after its StartEpisode
+  // returned; until then only the service can say whether a step may be
+  // staged.
   bool KnowsEpisodes(const std::vector<cache::EpisodeStep>& steps) const;
+  // The service answered that `episode_id` is not open: later lookups
+  // naming it are answered here (episode_open false) until the stream
+  // says it opened. At most kMaxNotOpen are kept (then forgotten at once).
+  void NoteNotOpen(const std::string& episode_id);
+  static constexpr size_t kMaxNotOpen = 65536;
   // read_only of the namespace (no policy updates from hits).
   bool read_only() const;
 
@@ -75,6 +83,7 @@ class NearReplica {
   std::string fingerprint_ ABSL_GUARDED_BY(mu_);
   std::unique_ptr<cache::FlatIndex> index_ ABSL_GUARDED_BY(mu_);
   absl::flat_hash_map<std::string, std::string> open_ ABSL_GUARDED_BY(mu_);
+  absl::flat_hash_set<std::string> not_open_ ABSL_GUARDED_BY(mu_);
   float default_t_hit_ ABSL_GUARDED_BY(mu_) = 1.0f;
   bool read_only_ ABSL_GUARDED_BY(mu_) = false;
   cache::ChangeCursor cursor_ ABSL_GUARDED_BY(mu_);

@@ -198,6 +198,31 @@ TEST_F(NearCacheTest, AnEpisodeItHasNotSeenOpenIsAskedOfTheService) {
   EXPECT_EQ(near->status().lookups_local, local + 1);
 }
 
+// A robot predicting under an episode id that was never opened: the
+// service is asked once, then the replica answers (not open) itself.
+TEST_F(NearCacheTest, AnEpisodeTheServiceSaysIsNotOpenIsAskedOnce) {
+  Commit("ep-1", 1);
+  auto near = Near();
+  ASSERT_TRUE(Eventually([&] { return near->status().synced; }));
+  cache::LookupOptions tagged;
+  tagged.steps = {{"ep-never-opened", "arm-1", 0}};
+  for (int i = 0; i < 3; ++i) {
+    auto r = near->LookupBatch(kNs, kFp, AxisKey(1), tagged);
+    ASSERT_TRUE(r.ok()) << r.status();
+    EXPECT_FALSE((*r)[0].episode_open);
+    EXPECT_TRUE((*r)[0].hit);
+  }
+  const client::ReplicaStatus s = near->status();
+  EXPECT_EQ(s.lookups_unknown_episode, 1);
+  EXPECT_EQ(s.lookups_local, 2);
+  // Opened later (elsewhere): the stream's news replaces the service's.
+  ASSERT_TRUE(central_->OpenEpisode(kNs, {"ep-never-opened", "arm-1", "t", kFp}).ok());
+  EXPECT_TRUE(Eventually([&] {
+    auto r = near->LookupBatch(kNs, kFp, AxisKey(1), tagged);
+    return r.ok() && (*r)[0].episode_open;
+  }));
+}
+
 TEST_F(NearCacheTest, ServesThroughAPauseAndContinuesFromItsSequence) {
   Commit("ep-1", 1);
   auto near = Near();
