@@ -8,21 +8,30 @@
 
 namespace actioncache::cache {
 
-absl::StatusOr<std::vector<float>> PrepareQueries(absl::Span<const float> keys,
-                                                  int key_dim,
-                                                  const LookupOptions& options) {
+absl::Status CheckKeys(absl::Span<const float> keys, int key_dim) {
   const size_t d = key_dim;
   if (keys.empty() || keys.size() % d != 0) {
     return absl::InvalidArgumentError(absl::StrCat(
         "key must have key_dim = ", d, " floats, got ", keys.size()));
   }
   RETURN_IF_ERROR(ValidateFinite("key", keys.data(), keys.size()));
+  for (size_t row = 0; row < keys.size(); row += d) {
+    const float* k = keys.data() + row;
+    if (std::all_of(k, k + d, [](float x) { return x == 0.0f; })) {
+      return absl::InvalidArgumentError("key has zero norm");
+    }
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::vector<float>> PrepareQueries(absl::Span<const float> keys,
+                                                  int key_dim,
+                                                  const LookupOptions& options) {
+  RETURN_IF_ERROR(CheckKeys(keys, key_dim));
+  const size_t d = key_dim;
   std::vector<float> queries(keys.begin(), keys.end());
   for (size_t row = 0; row < queries.size(); row += d) {
     float* q = &queries[row];
-    if (std::all_of(q, q + d, [](float x) { return x == 0.0f; })) {
-      return absl::InvalidArgumentError("key has zero norm");
-    }
     if (!NormalizeL2(q, d)) {
       return absl::InvalidArgumentError("key's norm overflows float32");
     }

@@ -97,22 +97,6 @@ absl::Status NamespaceState::CheckFingerprint(
   return absl::OkStatus();
 }
 
-absl::Status NamespaceState::ValidateKeys(absl::Span<const float> keys) const {
-  const size_t d = binding_.key_dim;
-  if (keys.empty() || keys.size() % d != 0) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "key must have key_dim = ", d, " floats, got ", keys.size()));
-  }
-  RETURN_IF_ERROR(ValidateFinite("key", keys.data(), keys.size()));
-  for (size_t row = 0; row < keys.size(); row += d) {
-    const float* k = keys.data() + row;
-    if (std::all_of(k, k + d, [](float x) { return x == 0.0f; })) {
-      return absl::InvalidArgumentError("key has zero norm");
-    }
-  }
-  return absl::OkStatus();
-}
-
 absl::StatusOr<std::vector<LookupResult>> NamespaceState::Lookup(
     absl::string_view fingerprint, absl::Span<const float> keys,
     const LookupOptions& options) {
@@ -151,7 +135,7 @@ void NamespaceState::RecordLookups(const std::vector<LookupResult>& results,
 }
 
 absl::Status NamespaceState::ValidateEntry(const StagedEntry& e) const {
-  RETURN_IF_ERROR(ValidateKeys(e.key));
+  RETURN_IF_ERROR(CheckKeys(e.key, binding_.key_dim));
   if (e.key.size() != static_cast<size_t>(binding_.key_dim)) {
     return absl::InvalidArgumentError("each staged entry holds one key");
   }

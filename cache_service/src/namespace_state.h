@@ -125,7 +125,6 @@ class NamespaceState {
                  const DurableCounters& counters);
 
   absl::Status CheckFingerprint(absl::string_view fingerprint) const;
-  absl::Status ValidateKeys(absl::Span<const float> keys) const;
   absl::Status ValidateEntry(const StagedEntry& e) const;
   absl::Status AddToPending(const EpisodeRef& episode,
                             std::vector<StagedEntry>& entries,

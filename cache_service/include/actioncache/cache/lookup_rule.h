@@ -14,9 +14,13 @@
 
 namespace actioncache::cache {
 
-// The normalised queries of `keys` (n x key_dim floats): INVALID_ARGUMENT
-// for another length, NaN or Inf, a zero-norm key, T_hit outside (0, 1],
-// or steps that are not one per key.
+// INVALID_ARGUMENT unless `keys` is n >= 1 keys of key_dim floats, all
+// finite, none of zero norm: what every stored or looked-up key must be.
+absl::Status CheckKeys(absl::Span<const float> keys, int key_dim);
+
+// The normalised queries of `keys` (n x key_dim floats): CheckKeys, and
+// INVALID_ARGUMENT for T_hit outside (0, 1] or steps that are not one per
+// key.
 absl::StatusOr<std::vector<float>> PrepareQueries(absl::Span<const float> keys,
                                                   int key_dim,
                                                   const LookupOptions& options);
