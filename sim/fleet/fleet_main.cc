@@ -71,12 +71,12 @@ int main(int argc, char** argv) {
   o.tasks = absl::StrSplit(absl::GetFlag(FLAGS_tasks), ',');
   o.first_seed = absl::GetFlag(FLAGS_first_seed);
   o.execute_steps = absl::GetFlag(FLAGS_execute_steps);
-  o.predict.set_bypass_cache(absl::GetFlag(FLAGS_bypass_cache));
-  o.predict.set_read_only_cache(absl::GetFlag(FLAGS_read_only_cache));
+  o.predict.bypass_cache = absl::GetFlag(FLAGS_bypass_cache);
+  o.predict.read_only_cache = absl::GetFlag(FLAGS_read_only_cache);
   if (absl::GetFlag(FLAGS_t_hit) > 0) {
-    o.predict.set_t_hit(static_cast<float>(absl::GetFlag(FLAGS_t_hit)));
+    o.predict.t_hit = static_cast<float>(absl::GetFlag(FLAGS_t_hit));
   }
-  if (absl::GetFlag(FLAGS_n_hit) >= 0) o.predict.set_n_hit(absl::GetFlag(FLAGS_n_hit));
+  if (absl::GetFlag(FLAGS_n_hit) >= 0) o.predict.n_hit = absl::GetFlag(FLAGS_n_hit);
   o.noise_seed = absl::GetFlag(FLAGS_noise_seed);
   o.run_id = absl::GetFlag(FLAGS_run_id);
   if (o.run_id.empty()) {

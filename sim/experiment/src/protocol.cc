@@ -32,17 +32,17 @@ std::vector<std::string> ServerFlags(const ExperimentOptions& o,
                        o.prefetch_head ? "true" : "false")};
 }
 
-v1::PredictOptions CacheOptions(float t_hit, int n_hit) {
-  v1::PredictOptions p;
-  p.set_read_only_cache(true);
-  p.set_t_hit(t_hit);
-  p.set_n_hit(n_hit);
+fleet::PredictSettings CacheOptions(float t_hit, int n_hit) {
+  fleet::PredictSettings p;
+  p.read_only_cache = true;
+  p.t_hit = t_hit;
+  p.n_hit = n_hit;
   return p;
 }
 
-v1::PredictOptions Bypass() {
-  v1::PredictOptions p;
-  p.set_bypass_cache(true);
+fleet::PredictSettings Bypass() {
+  fleet::PredictSettings p;
+  p.bypass_cache = true;
   return p;
 }
 
@@ -54,8 +54,8 @@ class Runner {
 
   // Full NFE with T_hit = 1 on the prefill layouts; successes commit.
   absl::StatusOr<fleet::FleetSummary> Prefill(const std::string& server) {
-    v1::PredictOptions p;
-    p.set_t_hit(1.0f);
+    fleet::PredictSettings p;
+    p.t_hit = 1.0f;
     ASSIGN_OR_RETURN(std::vector<fleet::EpisodeResult> e,
                      Fleet(server, p, o_.prefill_seed, o_.prefill_episodes, 7));
     const fleet::FleetSummary s = fleet::Summarise(e);
@@ -67,7 +67,7 @@ class Runner {
 
   absl::StatusOr<Measured> Measure(const std::string& label,
                                    const std::string& server,
-                                   const v1::PredictOptions& p) {
+                                   const fleet::PredictSettings& p) {
     const std::vector<std::string> tasks = sim::TaskNames();
     std::vector<fleet::FleetSummary> runs;
     std::vector<std::vector<fleet::FleetSummary>> task_runs(tasks.size());
@@ -91,7 +91,7 @@ class Runner {
 
  private:
   absl::StatusOr<std::vector<fleet::EpisodeResult>> Fleet(
-      const std::string& server, const v1::PredictOptions& p, uint64_t seed,
+      const std::string& server, const fleet::PredictSettings& p, uint64_t seed,
       int episodes, uint64_t noise_seed) {
     fleet::FleetOptions f;
     f.policy_target = services_.target(server);

@@ -14,6 +14,7 @@
 #include "actioncache/common/splitmix64.h"
 #include "actioncache/sim/observation.h"
 #include "actioncache/sim/task.h"
+#include "actioncache/v1/policy_service.pb.h"
 
 namespace actioncache::fleet {
 namespace {
@@ -37,6 +38,15 @@ v1::Observation ToProto(const sim::SimObservation& s) {
   state.add_shape(sim::kNumJoints);
   state.set_data(s.state.data(), s.state.size() * sizeof(float));
   return o;
+}
+
+v1::PredictOptions ToProto(const PredictSettings& s) {
+  v1::PredictOptions p;
+  p.set_bypass_cache(s.bypass_cache);
+  p.set_read_only_cache(s.read_only_cache);
+  if (s.t_hit) p.set_t_hit(*s.t_hit);
+  if (s.n_hit) p.set_n_hit(*s.n_hit);
+  return p;
 }
 
 std::vector<sim::Joints> Chunk(const v1::Tensor& actions) {
@@ -86,7 +96,7 @@ absl::StatusOr<EpisodeResult> RunEpisode(client::PolicyClient& policy,
     return s.status();
   }
   sim::StepResult step;
-  v1::PredictOptions options = o.predict;
+  v1::PredictOptions options = ToProto(o.predict);
   while (!step.done) {
     if (o.noise_seed) {  // a distinct, reproducible A^0 per layout and call
       options.set_noise_seed(SplitMix64::Mix(

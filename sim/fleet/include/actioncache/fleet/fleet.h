@@ -11,13 +11,23 @@
 #define ACTIONCACHE_FLEET_FLEET_H_
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "absl/status/statusor.h"
-#include "actioncache/v1/policy_service.pb.h"
 
 namespace actioncache::fleet {
+
+// How each Predict uses the cache (policy_server's PredictOptions; the
+// noise seed is FleetOptions::noise_seed). Unset values take the server's
+// defaults.
+struct PredictSettings {
+  bool bypass_cache = false;     // no lookup, no staging (full NFE)
+  bool read_only_cache = false;  // look up, never stage
+  std::optional<float> t_hit;    // hit threshold, in (0, 1]
+  std::optional<int> n_hit;      // denoising steps after a hit
+};
 
 struct FleetOptions {
   std::string policy_target = "127.0.0.1:50051";
@@ -26,7 +36,7 @@ struct FleetOptions {
   std::vector<std::string> tasks = {"press_button", "pick_place", "drawer"};
   uint64_t first_seed = 1000;     // layouts first_seed, first_seed + 1, ...
   int execute_steps = 5;          // of each H-step chunk
-  v1::PredictOptions predict;     // bypass, read-only, T_hit, N_hit
+  PredictSettings predict;        // bypass, read-only, T_hit, N_hit
   uint64_t noise_seed = 0;        // 0: fresh noise per call
   std::string run_id = "fleet";   // prefix of episode ids
   // Nice value of the robot threads (0: unchanged). Real robots are other
