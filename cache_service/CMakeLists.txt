@@ -43,6 +43,7 @@ target_link_libraries(ac_cache
   PRIVATE PkgConfig::SQLITE3 ZLIB::ZLIB spdlog::spdlog)
 
 if(ACTIONCACHE_BUILD_SERVICES)
+  add_subdirectory(proto_convert)
   add_subdirectory(grpc)
   add_executable(cache_service main.cc)
   target_link_libraries(cache_service PRIVATE ac_cache_grpc ac_rpc ac_rpc_flags

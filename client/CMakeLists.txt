@@ -6,7 +6,7 @@ add_library(ac_client src/channel.cc src/remote_cache.cc src/policy_client.cc
   src/near_follower.cc)
 target_include_directories(ac_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(ac_client PUBLIC ac_cache ac_cache_grpc ac_proto ac_rpc ac_common)
+target_link_libraries(ac_client PUBLIC ac_cache ac_cache_proto ac_proto ac_rpc ac_common)
 
 add_executable(actioncache_cli cli_main.cc src/cli_commands.cc src/cache_session.cc
   src/provenance_commands.cc

@@ -15,9 +15,9 @@ ac_add_fuzzer(jpeg_fuzzer ac_policy_grpc)
 ac_add_fuzzer(trace_fuzzer ac_cache)
 ac_add_fuzzer(checkpoint_fuzzer ac_cache)
 target_include_directories(checkpoint_fuzzer PRIVATE ${AC_CACHE_SRC})
-ac_add_fuzzer(proto_convert_fuzzer ac_cache_grpc)
+ac_add_fuzzer(proto_convert_fuzzer ac_cache_proto)
 
 # Regenerates the seed corpus (fuzz/corpus/ is its committed output).
 add_executable(write_seeds write_seeds.cc)
-target_link_libraries(write_seeds PRIVATE ac_cache ac_cache_grpc ac_policy_grpc ac_rpc)
+target_link_libraries(write_seeds PRIVATE ac_cache ac_cache_proto ac_policy_grpc ac_rpc)
 target_include_directories(write_seeds PRIVATE ${AC_CACHE_SRC})

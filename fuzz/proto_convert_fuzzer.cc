@@ -6,7 +6,7 @@
 #include <cstdint>
 
 #include "actioncache/cache/types.h"
-#include "actioncache/cache_grpc/proto_convert.h"
+#include "actioncache/cache_proto/proto_convert.h"
 
 namespace {
 
@@ -19,7 +19,7 @@ bool Parse(const uint8_t* data, size_t size, Proto* out) {
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   namespace v1 = actioncache::v1;
-  namespace cg = actioncache::cache_grpc;
+  namespace cg = actioncache::cache_proto;
   if (size == 0) return 0;
   const uint8_t kind = data[0] % 6;
   ++data;

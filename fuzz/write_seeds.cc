@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "actioncache/cache/trace.h"
-#include "actioncache/cache_grpc/proto_convert.h"
+#include "actioncache/cache_proto/proto_convert.h"
 #include "actioncache/policy_grpc/jpeg.h"
 #include "actioncache/policy_grpc/observation_codec.h"
 #include "actioncache/rpc/tensor_codec.h"

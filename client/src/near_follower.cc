@@ -4,7 +4,7 @@
 
 #include "absl/time/clock.h"
 #include "actioncache/cache/replica.h"
-#include "actioncache/cache_grpc/proto_convert.h"
+#include "actioncache/cache_proto/proto_convert.h"
 #include "actioncache/client/channel.h"
 #include "actioncache/common/status_macros.h"
 #include "actioncache/rpc/status.h"
@@ -66,7 +66,7 @@ absl::Status NearFollower::FetchLayout() {
   req.set_name(options_.ns);
   v1::Namespace resp;
   RETURN_IF_ERROR(rpc::FromGrpcStatus(stub_->GetNamespace(&ctx, req, &resp)));
-  ASSIGN_OR_RETURN(cache::NamespaceInfo info, cache_grpc::FromProto(resp));
+  ASSIGN_OR_RETURN(cache::NamespaceInfo info, cache_proto::FromProto(resp));
   replica_->SetLayout(info.config.key_dim, info.config.ValueSize(),
                       info.config.key_space_fingerprint);
   return absl::OkStatus();

@@ -4,7 +4,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "actioncache/cache/lookup_rule.h"
-#include "actioncache/cache_grpc/replica_convert.h"
+#include "actioncache/cache_proto/replica_convert.h"
 #include "actioncache/common/status_macros.h"
 
 namespace actioncache::client {
@@ -56,7 +56,7 @@ absl::Status NearReplica::AddSnapshotEntries(const v1::NamespaceChanges& m) {
     return absl::DataLossError("snapshot part without its beginning");
   }
   for (const v1::ReplicaEntry& p : m.snapshot_entries()) {
-    ASSIGN_OR_RETURN(cache::ReplicaEntry e, cache_grpc::FromProto(p));
+    ASSIGN_OR_RETURN(cache::ReplicaEntry e, cache_proto::FromProto(p));
     RETURN_IF_ERROR(CheckLayout(e, key_dim, value_size));
     incoming_->Add(e.id, e.key.data(), e.value.data());
   }
@@ -99,7 +99,7 @@ absl::Status NearReplica::ApplyChange(const v1::NamespaceChange& c) {
   switch (c.change_case()) {
     case v1::NamespaceChange::kCommitted:
       for (const v1::ReplicaEntry& p : c.committed().entries()) {
-        ASSIGN_OR_RETURN(cache::ReplicaEntry e, cache_grpc::FromProto(p));
+        ASSIGN_OR_RETURN(cache::ReplicaEntry e, cache_proto::FromProto(p));
         RETURN_IF_ERROR(CheckLayout(e, key_dim_, value_size_));
         index_->Add(e.id, e.key.data(), e.value.data());
       }

@@ -4,8 +4,8 @@
 #include "absl/container/flat_hash_map.h"
 #include "absl/synchronization/mutex.h"
 
-#include "actioncache/cache_grpc/proto_convert.h"
-#include "actioncache/cache_grpc/replica_convert.h"
+#include "actioncache/cache_proto/proto_convert.h"
+#include "actioncache/cache_proto/replica_convert.h"
 #include "actioncache/common/status_macros.h"
 #include "actioncache/rpc/status.h"
 #include "actioncache/rpc/tensor_codec.h"
@@ -15,8 +15,8 @@
 namespace actioncache::client {
 namespace {
 
-using cache_grpc::FromProto;
-using cache_grpc::ToProto;
+using cache_proto::FromProto;
+using cache_proto::ToProto;
 
 void SetKey(absl::Span<const float> key, v1::Tensor* out) {
   const int64_t d = static_cast<int64_t>(key.size());
@@ -192,7 +192,7 @@ class RemoteCache final : public cache::Cache {
     req.set_namespace_name(std::string(ns));
     req.set_key_space_fingerprint(std::string(fingerprint));
     for (const cache::ReportedLookup& l : lookups) {
-      cache_grpc::ToProto(l, req.add_lookups());
+      cache_proto::ToProto(l, req.add_lookups());
     }
     v1::ReportLookupsResponse resp;
     return Call(&v1::CacheService::Stub::ReportLookups, req, &resp,

@@ -4,14 +4,18 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
-#include "actioncache/cache_grpc/proto_convert.h"
-#include "actioncache/cache_grpc/replica_convert.h"
+#include "actioncache/cache_proto/proto_convert.h"
+#include "actioncache/cache_proto/replica_convert.h"
 #include "actioncache/common/status_macros.h"
 #include "actioncache/rpc/status.h"
 #include "actioncache/rpc/tensor_codec.h"
 #include "watch_reactor.h"
 
 namespace actioncache::cache_grpc {
+
+using cache_proto::FromProto;
+using cache_proto::ToProto;
+
 namespace {
 
 std::vector<int64_t> KeyShape(const cache::NamespaceInfo& info) {

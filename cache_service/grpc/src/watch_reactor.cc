@@ -4,11 +4,15 @@
 #include <utility>
 
 #include "absl/time/clock.h"
-#include "actioncache/cache_grpc/replica_convert.h"
+#include "actioncache/cache_proto/replica_convert.h"
 #include "actioncache/common/status_macros.h"
 #include "actioncache/rpc/status.h"
 
 namespace actioncache::cache_grpc {
+
+using cache_proto::ToMessages;
+using cache_proto::ToProto;
+
 namespace {
 
 constexpr int kMaxChanges = 256;                // per read of the log

@@ -1,11 +1,11 @@
-#include "actioncache/cache_grpc/replica_convert.h"
+#include "actioncache/cache_proto/replica_convert.h"
 
 #include <algorithm>
 
 #include "actioncache/common/status_macros.h"
 #include "actioncache/rpc/tensor_codec.h"
 
-namespace actioncache::cache_grpc {
+namespace actioncache::cache_proto {
 namespace {
 
 using Kind = cache::NamespaceChange::Kind;
@@ -159,4 +159,4 @@ cache::ReportedLookup FromProto(const v1::ReportedLookup& proto) {
   return l;
 }
 
-}  // namespace actioncache::cache_grpc
+}  // namespace actioncache::cache_proto

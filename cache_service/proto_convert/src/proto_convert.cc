@@ -1,9 +1,9 @@
-#include "actioncache/cache_grpc/proto_convert.h"
+#include "actioncache/cache_proto/proto_convert.h"
 
 #include "actioncache/common/status_macros.h"
 #include "actioncache/rpc/tensor_codec.h"
 
-namespace actioncache::cache_grpc {
+namespace actioncache::cache_proto {
 
 cache::PolicyKind FromProto(v1::ReplacementPolicy policy) {
   switch (policy) {
@@ -348,4 +348,4 @@ void ToProto(absl::string_view ns, const cache::PurgeFilter& f,
   }
 }
 
-}  // namespace actioncache::cache_grpc
+}  // namespace actioncache::cache_proto

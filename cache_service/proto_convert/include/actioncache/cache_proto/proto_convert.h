@@ -1,13 +1,16 @@
-// Conversions between actioncache.v1 cache messages and cache:: types.
-#ifndef ACTIONCACHE_CACHE_GRPC_PROTO_CONVERT_H_
-#define ACTIONCACHE_CACHE_GRPC_PROTO_CONVERT_H_
+// Conversions between actioncache.v1 cache messages and cache:: types,
+// for the cache service and its clients.
+//
+// Thread-safety: free functions without state; safe from any thread.
+#ifndef ACTIONCACHE_CACHE_PROTO_PROTO_CONVERT_H_
+#define ACTIONCACHE_CACHE_PROTO_PROTO_CONVERT_H_
 
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
 #include "actioncache/cache/types.h"
 #include "actioncache/v1/cache_service.pb.h"
 
-namespace actioncache::cache_grpc {
+namespace actioncache::cache_proto {
 
 absl::StatusOr<cache::NamespaceConfig> FromProto(
     const v1::NamespaceConfig& proto);
@@ -55,6 +58,6 @@ void ToProto(absl::string_view ns, const cache::PurgeFilter& filter,
 cache::PolicyKind FromProto(v1::ReplacementPolicy policy);
 v1::ReplacementPolicy ToProto(cache::PolicyKind kind);
 
-}  // namespace actioncache::cache_grpc
+}  // namespace actioncache::cache_proto
 
-#endif  // ACTIONCACHE_CACHE_GRPC_PROTO_CONVERT_H_
+#endif  // ACTIONCACHE_CACHE_PROTO_PROTO_CONVERT_H_

@@ -1,8 +1,10 @@
 // Conversions of the read-replica types (actioncache/cache/replica.h) to
 // and from cache_service.proto's messages, for the service and for the
 // replicas that follow it.
-#ifndef ACTIONCACHE_CACHE_GRPC_REPLICA_CONVERT_H_
-#define ACTIONCACHE_CACHE_GRPC_REPLICA_CONVERT_H_
+//
+// Thread-safety: free functions without state; safe from any thread.
+#ifndef ACTIONCACHE_CACHE_PROTO_REPLICA_CONVERT_H_
+#define ACTIONCACHE_CACHE_PROTO_REPLICA_CONVERT_H_
 
 #include <cstddef>
 #include <cstdint>
@@ -12,7 +14,7 @@
 #include "actioncache/cache/replica.h"
 #include "actioncache/v1/cache_service.pb.h"
 
-namespace actioncache::cache_grpc {
+namespace actioncache::cache_proto {
 
 void ToProto(const cache::ReplicaEntry& entry, v1::ReplicaEntry* out);
 // INVALID_ARGUMENT for a malformed tensor (the dims are the caller's to
@@ -32,6 +34,6 @@ std::vector<v1::NamespaceChanges> ToMessages(const cache::ChangeBatch& batch,
 void ToProto(const cache::ReportedLookup& lookup, v1::ReportedLookup* out);
 cache::ReportedLookup FromProto(const v1::ReportedLookup& proto);
 
-}  // namespace actioncache::cache_grpc
+}  // namespace actioncache::cache_proto
 
-#endif  // ACTIONCACHE_CACHE_GRPC_REPLICA_CONVERT_H_
+#endif  // ACTIONCACHE_CACHE_PROTO_REPLICA_CONVERT_H_
