@@ -82,25 +82,19 @@ class DrawerTask final : public Task {
     while (std::abs(roll) > JointLimits()[kRoll].hi) {
       roll -= std::copysign(M_PI / 2, roll);
     }
-    const double open = kGripperOpen, shut = kGripperClosed;
+    // The cube into the tray, then the drawer pushed shut.
+    std::vector<Waypoint> w =
+        CarryWaypoints(cube, 0.01, tray, 0.05, roll, kCruise);
+    const double shut = kGripperClosed;
     const double handle_x = front_ - opening_ - 0.004;
-    // As in pick_place: travel at the neutral roll, turn above the cube.
-    const double neutral = HomeJoints()[kRoll];
-    return {
-        {{cube.x, cube.y, kCruise}, neutral, open, 0},
-        {{cube.x, cube.y, kCruise}, roll, open, TurnSteps(neutral, roll)},
-        {{cube.x, cube.y, 0.01}, roll, open, 0, kSpotReach},
-        {{cube.x, cube.y, 0.01}, roll, shut, 12, kSpotReach},
-        {{cube.x, cube.y, kCruise}, roll, shut, 0},
-        {{tray.x, tray.y, kCruise}, roll, shut, 0},
-        {{tray.x, tray.y, 0.05}, roll, shut, 0, kSpotReach},
-        {{tray.x, tray.y, 0.05}, roll, open, 12, kSpotReach},
+    w.insert(w.end(), {
         {{tray.x, tray.y, kCruise}, 0, shut, 0},
         {{handle_x - 0.04, tray.y, kCruise}, 0, shut, 0},
         {{handle_x - 0.04, tray.y, 0.025}, 0, shut, 0},
         {{front_ - 0.008, tray.y, 0.025}, 0, shut, 0, kShut / 2},
         {{front_ - 0.03, tray.y, kCruise}, 0, shut, 4},
-    };
+    });
+    return w;
   }
 
   bool HoldsTarget() const override { return held_; }

@@ -70,20 +70,7 @@ class PickPlaceTask final : public Task {
     if (std::abs(roll) > JointLimits()[kRoll].hi) {
       roll = WrapAngle(roll + M_PI);
     }
-    const double open = kGripperOpen, shut = kGripperClosed;
-    // Travel with the wrist at its neutral roll, then turn the jaws above
-    // the block, where the wrist camera sees it.
-    const double neutral = HomeJoints()[kRoll];
-    return {
-        {{block.x, block.y, kCruise}, neutral, open, 0},
-        {{block.x, block.y, kCruise}, roll, open, TurnSteps(neutral, roll)},
-        {{block.x, block.y, 0.012}, roll, open, 0, kSpotReach},
-        {{block.x, block.y, 0.012}, roll, shut, 12, kSpotReach},
-        {{block.x, block.y, kCruise}, roll, shut, 0},
-        {{pad.x, pad.y, kCruise}, roll, shut, 0},
-        {{pad.x, pad.y, 0.035}, roll, shut, 0, kSpotReach},
-        {{pad.x, pad.y, 0.035}, roll, open, 12, kSpotReach},
-    };
+    return CarryWaypoints(block, 0.012, pad, 0.035, roll, kCruise);
   }
 
   bool HoldsTarget() const override { return held_ == 2 + target_block_; }

@@ -37,6 +37,23 @@ Joints MoveToward(const Joints& current, const Joints& targets) {
   return StopAtTable(current, next);
 }
 
+std::vector<Waypoint> CarryWaypoints(const Body& body, double grasp_z,
+                                     const Body& place, double place_z,
+                                     double roll, double cruise) {
+  const double open = kGripperOpen, shut = kGripperClosed;
+  const double neutral = HomeJoints()[kRoll];
+  return {
+      {{body.x, body.y, cruise}, neutral, open, 0},
+      {{body.x, body.y, cruise}, roll, open, TurnSteps(neutral, roll)},
+      {{body.x, body.y, grasp_z}, roll, open, 0, kSpotReach},
+      {{body.x, body.y, grasp_z}, roll, shut, 12, kSpotReach},
+      {{body.x, body.y, cruise}, roll, shut, 0},
+      {{place.x, place.y, cruise}, roll, shut, 0},
+      {{place.x, place.y, place_z}, roll, shut, 0, kSpotReach},
+      {{place.x, place.y, place_z}, roll, open, 12, kSpotReach},
+  };
+}
+
 std::unique_ptr<Task> MakeTask(const std::string& name) {
   if (name == "press_button") return NewPressButtonTask();
   if (name == "pick_place") return NewPickPlaceTask();

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <memory>
+#include <vector>
 
 #include "actioncache/common/splitmix64.h"
 #include "actioncache/sim/task.h"
@@ -31,6 +32,15 @@ struct GraspRule {
 // Whether jaws closing at `pose` hold `body`: the tip over its centre,
 // below its top, and the grasp yaw on one of its grasp axes.
 bool GraspHolds(const GraspRule& rule, const ArmPose& pose, const Body& body);
+
+// The expert's script for carrying `body` onto `place`, shared by the
+// tasks that pick things up: over the body at `cruise` height with the
+// wrist at its neutral roll, the jaws turned to `roll` there (where the
+// wrist camera sees the body), down to `grasp_z`, shut, back up, over
+// `place`, down to `place_z`, open.
+std::vector<Waypoint> CarryWaypoints(const Body& body, double grasp_z,
+                                     const Body& place, double place_z,
+                                     double roll, double cruise);
 
 // A held body follows the tip, hanging `below` it (never under the table).
 void CarryWith(const ArmPose& pose, double below, Body& body);
