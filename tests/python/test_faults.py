@@ -146,6 +146,9 @@ def stack(tmp_path):
     proxy = DelayProxy(cache_port)
     procs["policy"], target = start_policy_server(
         BUILD, tmp_path, f"--cache=127.0.0.1:{proxy.port}", "--cache_namespace=faults",
+        # Every lookup through the delaying proxy: the faults below are
+        # the remote path's (a near cache's are near_cache_integration_test's).
+        "--cache_mode=remote",
         "--t_hit=0.999", "--lookup_timeout_ms=50", "--max_queue_delay_us=0")
     client = PolicyClient(target)
     wait_until_answering(client)
