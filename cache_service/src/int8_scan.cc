@@ -8,32 +8,19 @@
 #include <cmath>
 #include <vector>
 
+#include "int8_round.h"
 #include "int8_scan_sum.h"
 
 namespace actioncache::cache {
 namespace {
 
-constexpr double kInflate = 1.0 + 0x1.0p-20;
-
-// A float >= x >= 0, with room for the double rounding in computing x.
-float UpperFloat(double x) {
-  const float f = static_cast<float>(x * (1.0 + 0x1.0p-40) + 0x1.0p-40);
-  return std::nextafter(f, 4.0f * f + 1.0f);
-}
-
-int Code(double x) {
-  return std::clamp(static_cast<int>(std::lrint(x)), -127, 127);
-}
-
-float MaxAbs(const float* v, int n) {
-  float top = 0;
-  for (int j = 0; j < n; ++j) top = std::max(top, std::fabs(v[j]));
-  return top;
-}
+using int8::Code;
+using int8::MaxAbs;
+using int8::UpperFloat;
 
 // Four rows per pass with four independent accumulators; rows past the
 // end repeat the last one and are not stored.
-__attribute__((target("avx512f,avx512bw,avx512vnni"))) void Dot512(
+__attribute__((target("avx512f,avx512bw,avx512vl,avx512vnni"))) void Dot512(
     const uint8_t* __restrict keys, size_t rows, int stride,
     const int8_t* __restrict codes, int32_t offset, float* __restrict units) {
   for (size_t r = 0; r < rows; r += 4) {
@@ -51,9 +38,7 @@ __attribute__((target("avx512f,avx512bw,avx512vnni"))) void Dot512(
         a[i] = _mm512_dpbusd_epi32(a[i], _mm512_loadu_si512(k[i] + j), q);
       }
     }
-    alignas(16) float out[4];
-    _mm_store_ps(out, Int8Units(Sum4(a[0], a[1], a[2], a[3]), offset));
-    std::copy(out, out + m, units + r);
+    StoreFirst(units + r, Int8Units(Sum4(a[0], a[1], a[2], a[3]), offset), m);
   }
 }
 
@@ -97,9 +82,9 @@ __attribute__((target("avx512f"))) float Bounds512(
 
 // Appends the rows of [0, m) with hi >= lb to `s` (row numbers + r0).
 __attribute__((target("avx512f"))) void Keep512(const float* __restrict hi,
-                                               const float* __restrict units,
-                                               size_t r0, size_t m, float lb,
-                                               Int8Survivors* s) {
+                                                const float* __restrict units,
+                                                size_t r0, size_t m, float lb,
+                                                Int8Survivors* s) {
   const __m512 vlb = _mm512_set1_ps(lb);
   for (size_t r = 0; r < m; r += 16) {
     const __mmask16 mask = Tail(m - r);
@@ -138,6 +123,7 @@ bool Supported() {
   __builtin_cpu_init();
   return __builtin_cpu_supports("avx512f") &&
          __builtin_cpu_supports("avx512bw") &&
+         __builtin_cpu_supports("avx512vl") &&
          __builtin_cpu_supports("avx512vnni");
 }
 
@@ -164,37 +150,8 @@ Int8KeyInfo QuantizeKey(const float* key, int dim, int stride, uint8_t* out) {
   return Int8KeyInfo{s, UpperFloat(err), UpperFloat(std::sqrt(norm2) + err)};
 }
 
-Int8Query QuantizeQuery(const float* query, int dim, int stride,
-                        int8_t* codes) {
-  Int8Query q;
-  q.unit = MaxAbs(query, dim) / (127.0f * 256.0f);
-  const double t = q.unit;
-  double err2 = 0, coarse2 = 0, norm2 = 0;
-  int32_t sum_d = 0, sum_g = 0;
-  std::fill(codes, codes + 2 * stride, int8_t{0});
-  for (int j = 0; j < dim; ++j) {
-    const int d = t > 0 ? Code(query[j] / (256 * t)) : 0;
-    const int g = t > 0 ? Code((query[j] - 256 * t * d) / t) : 0;
-    codes[j] = static_cast<int8_t>(d);
-    codes[stride + j] = static_cast<int8_t>(g);
-    sum_d += d;
-    sum_g += g;
-    const double diff = query[j] - t * (256 * d + g);
-    const double coarse = query[j] - t * (256 * d);
-    err2 += diff * diff;
-    coarse2 += coarse * coarse;
-    norm2 += static_cast<double>(query[j]) * query[j];
-  }
-  q.offset_d = 128 * sum_d;
-  q.offset_g = 128 * sum_g;
-  q.err = UpperFloat(std::sqrt(err2) * kInflate);
-  q.err_coarse = UpperFloat(std::sqrt(coarse2) * kInflate);
-  q.norm = UpperFloat(std::sqrt(norm2) * kInflate);
-  return q;
-}
-
-void DotInt8(const uint8_t* keys, size_t rows, int stride,
-             const int8_t* codes, const Int8Query& q, float* units) {
+void DotInt8(const uint8_t* keys, size_t rows, int stride, const int8_t* codes,
+             const Int8Query& q, float* units) {
   Dot512(keys, rows, stride, codes, q.offset_d, units);
 }
 
@@ -213,9 +170,9 @@ void Int8Refine(const Int8Keys& keys, int dim, const int8_t* codes,
   const float fk = QueryTerm(q.err, dim, q);
   for (size_t i = 0; i < s->rows.size(); ++i) {
     const size_t r = s->rows[i];
-    const int32_t fine =
-        RowSum512(keys.codes + r * keys.stride, keys.stride,
-                  codes + keys.stride) - q.offset_g;
+    const int32_t fine = RowSum512(keys.codes + r * keys.stride, keys.stride,
+                                   codes + keys.stride) -
+                         q.offset_g;
     const float units = 256.0f * s->units[i] + static_cast<float>(fine);
     const float a = keys.scale[r] * q.unit * units;
     const float w = q.norm * keys.err[r] + fk * keys.norm[r] + 0x1.0p-18f;

@@ -54,7 +54,8 @@
 
 namespace actioncache::cache {
 
-// True when the CPU has AVX-512 VNNI (and F, BW), which the kernels need.
+// True when the CPU has AVX-512 VNNI (and F, BW, VL), which the kernels
+// need.
 bool Int8ScanSupported();
 
 // Int8 rows are padded to a multiple of 64 codes (one zmm register).
@@ -87,9 +88,15 @@ struct Int8Query {
 };
 
 // Quantises `query` (dim floats) into codes[0..2 stride): d, then g, each
-// padded with 0.
+// padded with 0. The residuals q_j - 256 t d_j and q_j - t (256 d_j + g_j)
+// are each one fused multiply-add (one rounding). Eight elements at a time
+// where Int8ScanSupported(), with the same codes as QuantizeQueryScalar
+// and bounds that differ only in the order of their sums.
 Int8Query QuantizeQuery(const float* query, int dim, int stride,
                         int8_t* codes);
+// The same, one element at a time: the reference definition.
+Int8Query QuantizeQueryScalar(const float* query, int dim, int stride,
+                              int8_t* codes);
 
 // units[r] = float(sum_j c_rj d_j) for rows [0, rows) of u8 codes at
 // `stride` bytes (the integer sum is exact), so q''.k'_r = s_r 256 t

@@ -21,9 +21,9 @@ constexpr int kGroup = 4;    // queries per group
 // Rows [r, r + m) (m <= 4) against Q queries whose codes start at `codes`
 // (2 x stride each), into units[b * rows + r + i].
 template <int Q>
-__attribute__((target("avx512f,avx512bw,avx512vnni"))) void Group(
-    const uint8_t* __restrict keys, size_t r, size_t m, size_t rows,
-    int stride, const int8_t* __restrict codes, const Int8Query* q,
+__attribute__((target("avx512f,avx512bw,avx512vl,avx512vnni"))) void Group(
+    const uint8_t* __restrict keys, size_t r, size_t m, size_t rows, int stride,
+    const int8_t* __restrict codes, const Int8Query* q,
     float* __restrict units) {
   const uint8_t* k[kRows];
   for (size_t i = 0; i < kRows; ++i) {
@@ -49,10 +49,9 @@ __attribute__((target("avx512f,avx512bw,avx512vnni"))) void Group(
     }
   }
   for (int b = 0; b < Q; ++b) {
-    alignas(16) float out[kRows];
-    _mm_store_ps(out, Int8Units(Sum4(a[b][0], a[b][1], a[b][2], a[b][3]),
-                                q[b].offset_d));
-    std::copy(out, out + m, units + b * rows + r);
+    StoreFirst(
+        units + b * rows + r,
+        Int8Units(Sum4(a[b][0], a[b][1], a[b][2], a[b][3]), q[b].offset_d), m);
   }
 }
 
@@ -71,10 +70,17 @@ void DotInt8Batch(const uint8_t* keys, size_t rows, int stride,
     const int8_t* c = codes + 2 * b * stride;
     float* u = units + b * rows;
     switch (n - b) {
-      case 3: Group<3>(keys, r, m, rows, stride, c, q + b, u); break;
-      case 2: Group<2>(keys, r, m, rows, stride, c, q + b, u); break;
-      case 1: Group<1>(keys, r, m, rows, stride, c, q + b, u); break;
-      default: break;
+      case 3:
+        Group<3>(keys, r, m, rows, stride, c, q + b, u);
+        break;
+      case 2:
+        Group<2>(keys, r, m, rows, stride, c, q + b, u);
+        break;
+      case 1:
+        Group<1>(keys, r, m, rows, stride, c, q + b, u);
+        break;
+      default:
+        break;
     }
   }
 }

@@ -19,7 +19,7 @@ namespace actioncache::cache {
 // {sum(a0), sum(a1), sum(a2), sum(a3)} of four int32 accumulators, in a
 // transpose-and-add that costs about a third of four separate reductions.
 __attribute__((target("avx512f"))) inline __m128i Sum4(__m512i a0, __m512i a1,
-                                                      __m512i a2, __m512i a3) {
+                                                       __m512i a2, __m512i a3) {
   const __m512i t0 = _mm512_add_epi32(_mm512_unpacklo_epi32(a0, a1),
                                       _mm512_unpackhi_epi32(a0, a1));
   const __m512i t1 = _mm512_add_epi32(_mm512_unpacklo_epi32(a2, a3),
@@ -35,8 +35,15 @@ __attribute__((target("avx512f"))) inline __m128i Sum4(__m512i a0, __m512i a1,
 // From the u8 x s8 sums of four rows to float(sum - offset), the exact
 // integer sum of signed codes (one rounding above 2^24; int8_scan.h).
 __attribute__((target("avx512f"))) inline __m128 Int8Units(__m128i sum,
-                                                          int32_t offset) {
+                                                           int32_t offset) {
   return _mm_cvtepi32_ps(_mm_sub_epi32(sum, _mm_set1_epi32(offset)));
+}
+
+// Stores lanes [0, m) of v at p (1 <= m <= 4), nothing past them.
+__attribute__((target("avx512f,avx512vl"))) inline void StoreFirst(float* p,
+                                                                   __m128 v,
+                                                                   size_t m) {
+  _mm_mask_storeu_ps(p, static_cast<__mmask8>((1u << m) - 1), v);
 }
 
 }  // namespace actioncache::cache
