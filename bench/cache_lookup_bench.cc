@@ -26,7 +26,7 @@
 #include "actioncache/common/program_flags.h"
 #include "absl/strings/str_split.h"
 #include "absl/time/clock.h"
-#include "actioncache/cache/cache.h"
+#include "actioncache/cache/local_cache.h"
 #include "actioncache/cache/flat_index.h"
 #include "actioncache/cache_grpc/cache_service_impl.h"
 #include "actioncache/client/remote_cache.h"

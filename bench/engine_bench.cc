@@ -24,7 +24,7 @@
 #include "absl/strings/str_split.h"
 #include "absl/synchronization/blocking_counter.h"
 #include "absl/time/clock.h"
-#include "actioncache/cache/cache.h"
+#include "actioncache/cache/local_cache.h"
 #include "actioncache/common/splitmix64.h"
 #include "actioncache/engine/policy_engine.h"
 #include "actioncache/engine/model_file.h"

@@ -20,7 +20,7 @@
 #include "absl/flags/flag.h"
 #include "absl/strings/str_split.h"
 #include "absl/time/clock.h"
-#include "actioncache/cache/cache.h"
+#include "actioncache/cache/local_cache.h"
 #include "actioncache/cache_grpc/cache_service_impl.h"
 #include "actioncache/client/near_cache.h"
 #include "actioncache/client/remote_cache.h"

@@ -18,6 +18,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
+#include "actioncache/cache/local_cache.h"
 #include "actioncache/cache_grpc/cache_service_impl.h"
 #include "actioncache/client/near_cache.h"
 #include "actioncache/client/remote_cache.h"

@@ -1,8 +1,16 @@
-# ac_cache: the cache library (namespaces, exact top-1 index, replacement
-# policies, pending buffers, durable SQLite store, query traces).
-# Embeddable: no gRPC.
+# ac_cache_api: the Cache interface (cache.h, types.h, replica.h), all a
+# user of a cache links; no SQLite, no logging.
+add_library(ac_cache_api src/types.cc src/cache.cc)
+target_include_directories(ac_cache_api
+  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(ac_cache_api
+  PUBLIC ac_common absl::status absl::statusor absl::strings absl::time
+         absl::span)
+
+# ac_cache: the embedded cache (local_cache.h: namespaces, exact top-1
+# index, replacement policies, pending buffers, durable SQLite store, query
+# traces). Embeddable: no gRPC.
 add_library(ac_cache
-  src/types.cc
   src/ordered_policy.cc
   src/random_policy.cc
   src/flat_index.cc
@@ -26,7 +34,6 @@ add_library(ac_cache
   src/namespace_replica.cc
   src/lookup_rule.cc
   src/change_log.cc
-  src/cache.cc
   src/namespace_decide.cc
   src/cache_impl.cc
   src/trace_writer.cc
@@ -39,7 +46,7 @@ target_include_directories(ac_cache
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(ac_cache
-  PUBLIC ac_common absl::status absl::statusor absl::synchronization
+  PUBLIC ac_cache_api ac_common absl::status absl::statusor absl::synchronization
          absl::time absl::flat_hash_map absl::strings
   PRIVATE PkgConfig::SQLITE3 ZLIB::ZLIB spdlog::spdlog)
 

@@ -8,7 +8,7 @@
 #include "absl/flags/flag.h"
 #include "actioncache/common/program_flags.h"
 #include "absl/synchronization/notification.h"
-#include "actioncache/cache/cache.h"
+#include "actioncache/cache/local_cache.h"
 #include "actioncache/cache/trace.h"
 #include "actioncache/cache_grpc/cache_metrics.h"
 #include "actioncache/cache_grpc/cache_service_impl.h"

@@ -13,7 +13,7 @@
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "absl/synchronization/notification.h"
-#include "actioncache/cache/cache.h"
+#include "actioncache/cache/local_cache.h"
 #include "actioncache/client/near_cache.h"
 #include "actioncache/client/remote_cache.h"
 #include "actioncache/engine/policy_engine.h"

@@ -4,5 +4,5 @@
 add_library(ac_cache_proto src/proto_convert.cc src/replica_convert.cc)
 target_include_directories(ac_cache_proto
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(ac_cache_proto PUBLIC ac_cache ac_proto absl::status
+target_link_libraries(ac_cache_proto PUBLIC ac_cache_api ac_proto absl::status
   absl::statusor absl::strings PRIVATE ac_rpc ac_common)

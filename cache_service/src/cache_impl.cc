@@ -3,7 +3,7 @@
 #include <map>
 
 #include "absl/strings/str_cat.h"
-#include "actioncache/cache/cache.h"
+#include "actioncache/cache/local_cache.h"
 #include "actioncache/common/status_macros.h"
 #include "actioncache/common/validation.h"
 #include "namespace_state.h"

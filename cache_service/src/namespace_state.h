@@ -29,6 +29,7 @@
 #include "actioncache/cache/flat_index.h"
 #include "actioncache/cache/replacement_policy.h"
 #include "actioncache/cache/store.h"
+#include "actioncache/common/clock.h"
 #include "change_log.h"
 
 namespace actioncache::cache {

@@ -15,8 +15,9 @@ add_library(ac_engine
   src/weights_digest.cc)
 target_include_directories(ac_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 find_package(OpenSSL REQUIRED)  # SHA-256 of the weights (libssl-dev)
-target_link_libraries(ac_engine PUBLIC ac_common ac_cache absl::status absl::statusor
-  absl::strings absl::str_format absl::span PRIVATE OpenSSL::Crypto)
+target_link_libraries(ac_engine PUBLIC ac_common ac_cache_api absl::status absl::statusor
+  absl::strings absl::str_format absl::span
+  PRIVATE OpenSSL::Crypto absl::flat_hash_map)
 set_source_files_properties(src/key_projection.cc src/key_projection_product.cc
   PROPERTIES COMPILE_OPTIONS "-O3")
 

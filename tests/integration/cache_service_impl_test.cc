@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "actioncache/cache/local_cache.h"
 #include "actioncache/client/channel.h"
 #include "actioncache/client/remote_cache.h"
 #include "actioncache/rpc/server_runner.h"

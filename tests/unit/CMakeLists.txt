@@ -17,7 +17,7 @@ ac_add_test(flow_sampler_test SOURCES flow_sampler_test.cc LIBS ac_engine)
 ac_add_test(prompt_template_test SOURCES prompt_template_test.cc LIBS ac_engine)
 if(ACTIONCACHE_WITH_TORCH)
   ac_add_test(torchscript_backend_test SOURCES torchscript_backend_test.cc
-    LIBS ac_engine_torch)
+    LIBS ac_engine_torch ac_cache)
   add_dependencies(torchscript_backend_test test_models)
   target_compile_definitions(torchscript_backend_test PRIVATE
     AC_PYTHON_POLICY="${AC_TEST_MODELS}/python_policy.pt"
@@ -31,7 +31,7 @@ if(ACTIONCACHE_WITH_TORCH)
   target_compile_definitions(reference_vla_test PRIVATE
     AC_TEST_MODELS="${AC_TEST_MODELS}")
 endif()
-ac_add_test(policy_engine_test SOURCES policy_engine_test.cc LIBS ac_engine)
+ac_add_test(policy_engine_test SOURCES policy_engine_test.cc LIBS ac_engine ac_cache)
 if(ACTIONCACHE_BUILD_SERVICES)
   ac_add_test(observation_codec_test SOURCES observation_codec_test.cc
     LIBS ac_policy_grpc)

@@ -5,7 +5,7 @@
 
 #include <thread>
 
-#include "actioncache/cache/cache.h"
+#include "actioncache/cache/local_cache.h"
 #include "actioncache/common/clock.h"
 
 namespace actioncache::cache {

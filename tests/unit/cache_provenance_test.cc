@@ -7,7 +7,7 @@
 #include <cstdio>
 #include <random>
 
-#include "actioncache/cache/cache.h"
+#include "actioncache/cache/local_cache.h"
 #include "actioncache/common/clock.h"
 
 namespace actioncache::cache {

@@ -8,7 +8,7 @@
 #include <thread>
 
 #include "absl/strings/str_cat.h"
-#include "actioncache/cache/cache.h"
+#include "actioncache/cache/local_cache.h"
 #include "actioncache/common/clock.h"
 #include "../support/cache_episodes.h"
 

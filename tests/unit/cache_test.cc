@@ -1,5 +1,5 @@
 // Semantics of the embedded cache (DESIGN section 6), through LocalCache.
-#include "actioncache/cache/cache.h"
+#include "actioncache/cache/local_cache.h"
 
 #include <gtest/gtest.h>
 

@@ -9,7 +9,7 @@
 #include <cstring>
 #include <thread>
 
-#include "actioncache/cache/cache.h"
+#include "actioncache/cache/local_cache.h"
 
 namespace actioncache::engine {
 namespace {

@@ -15,6 +15,7 @@
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_split.h"
+#include "actioncache/cache/local_cache.h"
 #include "actioncache/engine/flow_sampler.h"
 #include "actioncache/engine/policy_engine.h"
 

@@ -12,7 +12,7 @@
 #include <utility>
 #include <vector>
 
-#include "actioncache/cache/cache.h"
+#include "actioncache/cache/local_cache.h"
 
 namespace actioncache::cache {
 

@@ -33,7 +33,7 @@
 
 #include <memory>
 
-#include "actioncache/cache/cache.h"
+#include "actioncache/cache/local_cache.h"
 
 namespace actioncache::cache_grpc {
 
