@@ -336,7 +336,7 @@ void ClientRows(int port, const std::string& ns, int64_t c,
 int main(int argc, char** argv) {
   actioncache::ParseProgramFlags(
       argc, argv,
-      "Cache lookup latency benchmark", "_bench.cc");
+      "Cache lookup latency benchmark", {"_bench.cc"});
   actioncache::rpc::TuneServerProcess();  // as cache_service does
   const int d = absl::GetFlag(FLAGS_key_dim);
   const int n = absl::GetFlag(FLAGS_queries);

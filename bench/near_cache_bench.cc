@@ -131,7 +131,7 @@ std::vector<double> TimeLookups(cache::Cache& c,
 
 int main(int argc, char** argv) {
   actioncache::ParseProgramFlags(argc, argv, "Near cache benchmark",
-                                 "_bench.cc");
+                                 {"_bench.cc"});
   actioncache::rpc::TuneServerProcess();  // as the servers do
   const int d = absl::GetFlag(FLAGS_key_dim);
   cache::CacheOptions options;

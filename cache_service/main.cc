@@ -3,28 +3,18 @@
 #include <prometheus/registry.h>
 #include <spdlog/spdlog.h>
 
-#include <thread>
-
 #include "absl/flags/flag.h"
-#include "actioncache/common/program_flags.h"
-#include "absl/synchronization/notification.h"
 #include "actioncache/cache/local_cache.h"
 #include "actioncache/cache/trace.h"
 #include "actioncache/cache_grpc/cache_metrics.h"
 #include "actioncache/cache_grpc/cache_service_impl.h"
 #include "actioncache/metrics/metrics_server.h"
 #include "actioncache/rpc/auth_flags.h"
-#include "actioncache/rpc/log_level.h"
-#include "actioncache/rpc/process_tuning.h"
+#include "actioncache/rpc/server_flags.h"
 #include "actioncache/rpc/server_runner.h"
 
 ABSL_FLAG(std::string, listen, "127.0.0.1:50052",
           "host:port to serve on; port 0 picks a free port (see --port_file)");
-ABSL_FLAG(std::string, health_listen, "",
-          "host:port of a plaintext port serving only grpc.health.v1, for "
-          "probes that cannot speak TLS (e.g. 0.0.0.0:50053); empty: none");
-ABSL_FLAG(std::string, port_file, "",
-          "if set, write the bound port to this file once listening");
 ABSL_FLAG(std::string, db_path, "actioncache.db",
           "SQLite database of committed entries (created if missing)");
 ABSL_FLAG(std::string, sync, "full",
@@ -44,8 +34,6 @@ ABSL_FLAG(int64_t, checkpoint_interval_s, 30,
           "seconds between checkpoints of replacement-policy metadata");
 ABSL_FLAG(int32_t, io_threads, 8,
           "worker threads for calls that wait on the store");
-ABSL_FLAG(int32_t, max_message_bytes, 16 << 20,
-          "largest request or response in bytes (RESOURCE_EXHAUSTED above)");
 ABSL_FLAG(int32_t, max_batch_keys, 4096, "most keys in one LookupBatch");
 ABSL_FLAG(bool, admin_creates_namespaces, false,
           "with authentication on, only admins may create namespaces (by "
@@ -53,17 +41,9 @@ ABSL_FLAG(bool, admin_creates_namespaces, false,
 ABSL_FLAG(int64_t, stage_wait_ms, 2000,
           "how long a Commit naming its staged steps waits for Stages still "
           "in flight from other policy servers before answering ABORTED");
-ABSL_FLAG(int64_t, drain_grace_ms, 5000,
-          "on SIGTERM, how long in-flight calls may take before cancellation; "
-          "idle client connections are closed at this deadline too");
 ABSL_FLAG(std::string, trace_out, "",
           "if set, record every lookup, commit and abort to this trace file "
           "(replaced at start-up) for offline replay with trace_replay");
-ABSL_FLAG(std::string, metrics_listen, "",
-          "host:port of the Prometheus /metrics endpoint (e.g. "
-          "127.0.0.1:9462); empty: no metrics");
-ABSL_FLAG(std::string, log_level, "info",
-          "trace, debug, info, warn, error, critical or off");
 
 namespace {
 
@@ -97,32 +77,38 @@ absl::StatusOr<std::unique_ptr<LocalCache>> OpenCache(
     writer = *std::move(opened);
     spdlog::info("recording query traffic to {}", path);
   }
-  auto cache = actioncache::cache::OpenLocalCache(CacheOptionsFromFlags(metrics));
+  auto cache =
+      actioncache::cache::OpenLocalCache(CacheOptionsFromFlags(metrics));
   if (!cache.ok() || writer == nullptr) return cache;
   return actioncache::cache::NewTracingCache(*std::move(cache),
                                              std::move(writer));
 }
 
-// Expires pending buffers every second and checkpoints policy metadata,
-// until `stop` is notified.
-void Maintain(LocalCache* cache, absl::Notification* stop) {
-  const absl::Duration every =
-      absl::Seconds(absl::GetFlag(FLAGS_checkpoint_interval_s));
-  absl::Time next_checkpoint = absl::Now() + every;
-  while (!stop->WaitForNotificationWithTimeout(absl::Seconds(1))) {
-    if (auto n = cache->ExpirePending(); !n.ok()) {
-      spdlog::warn("expiring pending buffers failed: {}", n.status().ToString());
+// Expires pending buffers (called every second) and checkpoints policy
+// metadata every --checkpoint_interval_s.
+class Maintenance {
+ public:
+  explicit Maintenance(LocalCache* cache) : cache_(cache) {}
+  void Tick() {
+    if (auto n = cache_->ExpirePending(); !n.ok()) {
+      spdlog::warn("expiring pending buffers failed: {}",
+                   n.status().ToString());
     } else if (*n > 0) {
       spdlog::info("expired {} pending episodes", *n);
     }
-    if (absl::Now() >= next_checkpoint) {
-      if (absl::Status s = cache->Checkpoint(); !s.ok()) {
-        spdlog::warn("checkpoint failed: {}", s.ToString());
-      }
-      next_checkpoint = absl::Now() + every;
+    if (absl::Now() < next_checkpoint_) return;
+    if (absl::Status s = cache_->Checkpoint(); !s.ok()) {
+      spdlog::warn("checkpoint failed: {}", s.ToString());
     }
+    next_checkpoint_ = absl::Now() + every_;
   }
-}
+
+ private:
+  LocalCache* const cache_;
+  const absl::Duration every_ =
+      absl::Seconds(absl::GetFlag(FLAGS_checkpoint_interval_s));
+  absl::Time next_checkpoint_ = absl::Now() + every_;
+};
 
 int Serve() {
   if (const std::string sync = absl::GetFlag(FLAGS_sync);
@@ -130,20 +116,15 @@ int Serve() {
     spdlog::critical("--sync={}: must be full or normal", sync);
     return 1;
   }
-  actioncache::rpc::BlockShutdownSignals();
   actioncache::cache_grpc::CacheServiceOptions service_options;
   service_options.io_threads = absl::GetFlag(FLAGS_io_threads);
   service_options.stage_wait =
       absl::Milliseconds(absl::GetFlag(FLAGS_stage_wait_ms));
   service_options.max_batch_keys = absl::GetFlag(FLAGS_max_batch_keys);
 
-  actioncache::rpc::ServerOptions server_options;
-  server_options.listen = absl::GetFlag(FLAGS_listen);
-  server_options.port_file = absl::GetFlag(FLAGS_port_file);
-  server_options.health_listen = absl::GetFlag(FLAGS_health_listen);
-  server_options.max_message_bytes = absl::GetFlag(FLAGS_max_message_bytes);
-  server_options.drain_grace = absl::Milliseconds(absl::GetFlag(FLAGS_drain_grace_ms));
-  server_options.health_service = "actioncache.v1.CacheService";
+  actioncache::rpc::ServerOptions server_options =
+      actioncache::rpc::ServerOptionsFromFlags(absl::GetFlag(FLAGS_listen),
+                                               "actioncache.v1.CacheService");
   auto auth = actioncache::rpc::SetUpAuth(
       actioncache::rpc::AuthOptionsFromFlags(), &server_options);
   if (!auth.ok()) {
@@ -154,10 +135,11 @@ int Serve() {
   service_options.admin_creates_namespaces =
       absl::GetFlag(FLAGS_admin_creates_namespaces);
   actioncache::cache_grpc::CacheServiceImpl service(service_options);
-  const std::string metrics_listen = absl::GetFlag(FLAGS_metrics_listen);
+  const std::string metrics_listen = actioncache::rpc::MetricsListenFromFlags();
   auto registry = std::make_shared<prometheus::Registry>();
   if (!metrics_listen.empty()) server_options.metrics = registry.get();
-  auto runner = actioncache::rpc::ServerRunner::Start(server_options, {&service});
+  auto runner =
+      actioncache::rpc::ServerRunner::Start(server_options, {&service});
   if (!runner.ok()) {
     spdlog::critical("{}", runner.status().ToString());
     return 1;
@@ -188,14 +170,13 @@ int Serve() {
   spdlog::info("recovered in {}; serving",
                absl::FormatDuration(absl::Now() - start));
 
-  absl::Notification stop;
-  std::thread maintenance(Maintain, cache->get(), &stop);
-  const int sig = actioncache::rpc::WaitForShutdownSignal();
-  spdlog::info("signal {}: draining", sig);
-  (*runner)->Drain([&service] { service.StartDraining(); });
-  spdlog::info("drained");
-  stop.Notify();
-  maintenance.join();
+  {
+    Maintenance maintenance(cache->get());
+    actioncache::rpc::Periodic every_second(absl::Seconds(1),
+                                            [&] { maintenance.Tick(); });
+    actioncache::rpc::ServeUntilShutdown(
+        **runner, [&service] { service.StartDraining(); });
+  }
   if (absl::Status s = (*cache)->Checkpoint(); !s.ok()) {
     spdlog::warn("final checkpoint failed: {}", s.ToString());
   }
@@ -206,17 +187,12 @@ int Serve() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  actioncache::ParseProgramFlags(
-      argc, argv,
-      "Serves actioncache.v1.CacheService: the fleet-shared cache of action "
-      "chunks.\nUsage: cache_service --listen=127.0.0.1:50052 "
-      "--db_path=/var/lib/actioncache/cache.db");
-  if (absl::Status s = actioncache::rpc::SetLogLevel(
-          absl::GetFlag(FLAGS_log_level));
-      !s.ok()) {
-    spdlog::critical("{}", s.ToString());
+  if (!actioncache::rpc::InitServerProcess(
+          argc, argv,
+          "Serves actioncache.v1.CacheService: the fleet-shared cache of "
+          "action chunks.\nUsage: cache_service --listen=127.0.0.1:50052 "
+          "--db_path=/var/lib/actioncache/cache.db")) {
     return 1;
   }
-  actioncache::rpc::TuneServerProcess();
   return Serve();
 }

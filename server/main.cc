@@ -4,38 +4,30 @@
 #include <prometheus/registry.h>
 #include <spdlog/spdlog.h>
 
-#include <thread>
-
 #include "absl/flags/flag.h"
-#include "actioncache/common/program_flags.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
-#include "absl/synchronization/notification.h"
 #include "actioncache/cache/local_cache.h"
 #include "actioncache/client/near_cache.h"
 #include "actioncache/client/remote_cache.h"
-#include "actioncache/engine/policy_engine.h"
+#include "actioncache/common/status_macros.h"
 #include "actioncache/engine/model_file.h"
+#include "actioncache/engine/policy_engine.h"
 #include "actioncache/metrics/metrics_server.h"
 #include "actioncache/policy_grpc/near_cache_metrics.h"
 #include "actioncache/policy_grpc/policy_service_impl.h"
-#include "actioncache/common/status_macros.h"
 #include "actioncache/rpc/auth_flags.h"
-#include "actioncache/rpc/log_level.h"
-#include "actioncache/rpc/process_tuning.h"
+#include "actioncache/rpc/server_flags.h"
 #include "actioncache/rpc/server_runner.h"
 
 ABSL_FLAG(std::string, listen, "127.0.0.1:50051",
           "host:port to serve on; port 0 picks a free port (see --port_file)");
-ABSL_FLAG(std::string, health_listen, "",
-          "host:port of a plaintext port serving only grpc.health.v1, for "
-          "probes that cannot speak TLS (e.g. 0.0.0.0:50054); empty: none");
-ABSL_FLAG(std::string, port_file, "", "write the bound port here once listening");
 ABSL_FLAG(std::string, model, "", "TorchScript policy file (required)");
 ABSL_FLAG(std::string, device, "cpu", "cpu or cuda:N");
-ABSL_FLAG(int32_t, threads, 1, "LibTorch intra-op threads (0: LibTorch's default)");
+ABSL_FLAG(int32_t, threads, 1,
+          "LibTorch intra-op threads (0: LibTorch's default)");
 ABSL_FLAG(bool, jit_profiling, false,
           "run TorchScript models with LibTorch's profiling graph executor "
           "(re-optimises over a method's first calls) instead of the legacy "
@@ -65,8 +57,9 @@ ABSL_FLAG(std::string, cache_tls_cert, "",
           "(PEM, O=policy_server)");
 ABSL_FLAG(std::string, cache_tls_key, "",
           "mutual TLS to the cache service: the client certificate's key");
-ABSL_FLAG(std::string, cache_tls_server_name, "",
-          "name the cache service's certificate carries, if not --cache's host");
+ABSL_FLAG(
+    std::string, cache_tls_server_name, "",
+    "name the cache service's certificate carries, if not --cache's host");
 ABSL_FLAG(std::string, cache_bearer_token_file, "",
           "file holding the bearer token this server sends to the cache "
           "service (a policy_server token of its --token_file)");
@@ -102,20 +95,11 @@ ABSL_FLAG(bool, prefetch_head, false,
 ABSL_FLAG(int32_t, max_batch, 32, "largest Predict batch");
 ABSL_FLAG(int64_t, max_queue_delay_us, 2000,
           "how long the first request of a batch waits for others");
-ABSL_FLAG(int32_t, max_queue, 1024, "queued Predicts before RESOURCE_EXHAUSTED");
+ABSL_FLAG(int32_t, max_queue, 1024,
+          "queued Predicts before RESOURCE_EXHAUSTED");
 ABSL_FLAG(int64_t, stage_wait_ms, 2000,
           "--cache=embedded: how long EndEpisode(SUCCESS) waits for staged "
           "steps still in flight (a cache_service has its own flag)");
-ABSL_FLAG(int32_t, max_message_bytes, 16 << 20,
-          "largest request or response, in bytes");
-ABSL_FLAG(int64_t, drain_grace_ms, 5000,
-          "on SIGTERM or SIGINT, how long in-flight calls may take before "
-          "cancellation");
-ABSL_FLAG(std::string, metrics_listen, "",
-          "host:port of the Prometheus /metrics endpoint (e.g. "
-          "127.0.0.1:9461); empty: no metrics");
-ABSL_FLAG(std::string, log_level, "info",
-          "trace, debug, info, warn, error, critical or off");
 
 namespace {
 
@@ -127,7 +111,8 @@ absl::StatusOr<engine::EngineOptions> EngineOptionsFromFlags() {
   o.max_batch = absl::GetFlag(FLAGS_max_batch);
   o.num_steps = absl::GetFlag(FLAGS_num_steps);
   o.prefetch_head = absl::GetFlag(FLAGS_prefetch_head);
-  o.max_queue_delay = absl::Microseconds(absl::GetFlag(FLAGS_max_queue_delay_us));
+  o.max_queue_delay =
+      absl::Microseconds(absl::GetFlag(FLAGS_max_queue_delay_us));
   o.max_queue = absl::GetFlag(FLAGS_max_queue);
   o.cache_namespace = absl::GetFlag(FLAGS_cache_namespace);
   o.key_dim = absl::GetFlag(FLAGS_key_dim);
@@ -203,25 +188,32 @@ absl::StatusOr<CacheHandle> OpenCache() {
   return h;
 }
 
-// Once a second: the embedded cache's expiry and checkpoints, the near
-// cache's metrics.
-void Maintain(const CacheHandle* cache,
-              actioncache::policy_grpc::NearCacheMetrics* near_metrics,
-              absl::Notification* stop) {
-  int tick = 0;
-  while (!stop->WaitForNotificationWithTimeout(absl::Seconds(1))) {
-    if (cache->near && near_metrics) near_metrics->Update(cache->near->status());
-    if (!cache->local) continue;
-    cache->local->ExpirePending().IgnoreError();
-    if (++tick % 30 == 0) cache->local->Checkpoint().IgnoreError();
+// Once a second: the embedded cache's expiry (and every 30 s its
+// checkpoint), the near cache's metrics.
+class Maintenance {
+ public:
+  Maintenance(const CacheHandle* cache,
+              actioncache::policy_grpc::NearCacheMetrics* near_metrics)
+      : cache_(cache), near_metrics_(near_metrics) {}
+  void Tick() {
+    if (cache_->near && near_metrics_) {
+      near_metrics_->Update(cache_->near->status());
+    }
+    if (!cache_->local) return;
+    cache_->local->ExpirePending().IgnoreError();
+    if (++tick_ % 30 == 0) cache_->local->Checkpoint().IgnoreError();
   }
-}
+
+ private:
+  const CacheHandle* const cache_;
+  actioncache::policy_grpc::NearCacheMetrics* const near_metrics_;
+  int tick_ = 0;
+};
 
 int Serve() {
-  actioncache::rpc::BlockShutdownSignals();
   engine::ModelFileOptions to{absl::GetFlag(FLAGS_model),
-                                absl::GetFlag(FLAGS_device),
-                                absl::GetFlag(FLAGS_threads)};
+                              absl::GetFlag(FLAGS_device),
+                              absl::GetFlag(FLAGS_threads)};
   to.blas_threads = absl::GetFlag(FLAGS_blas_threads);
   to.jit_profiling = absl::GetFlag(FLAGS_jit_profiling);
   auto model = engine::LoadModelFile(to);
@@ -235,9 +227,10 @@ int Serve() {
                info.action_dim, info.robot_action_dim(), info.num_steps,
                info.key_source_dim);
   if (!info.key_ignores.empty()) {
-    spdlog::warn("the key does not depend on {}: observations that differ "
-                 "only there share keys and may hit each other's entries",
-                 absl::StrJoin(info.key_ignores, ", "));
+    spdlog::warn(
+        "the key does not depend on {}: observations that differ "
+        "only there share keys and may hit each other's entries",
+        absl::StrJoin(info.key_ignores, ", "));
   }
   auto options = EngineOptionsFromFlags();
   auto cache = options.ok() ? OpenCache() : options.status();
@@ -250,14 +243,9 @@ int Serve() {
     spdlog::critical("{}", eng.status().ToString());
     return 1;
   }
-  actioncache::rpc::ServerOptions server_options;
-  server_options.listen = absl::GetFlag(FLAGS_listen);
-  server_options.port_file = absl::GetFlag(FLAGS_port_file);
-  server_options.health_listen = absl::GetFlag(FLAGS_health_listen);
-  server_options.max_message_bytes = absl::GetFlag(FLAGS_max_message_bytes);
-  server_options.drain_grace =
-      absl::Milliseconds(absl::GetFlag(FLAGS_drain_grace_ms));
-  server_options.health_service = "actioncache.v1.PolicyService";
+  actioncache::rpc::ServerOptions server_options =
+      actioncache::rpc::ServerOptionsFromFlags(absl::GetFlag(FLAGS_listen),
+                                               "actioncache.v1.PolicyService");
   auto auth = actioncache::rpc::SetUpAuth(
       actioncache::rpc::AuthOptionsFromFlags(), &server_options);
   if (!auth.ok()) {
@@ -266,7 +254,7 @@ int Serve() {
   }
   actioncache::policy_grpc::PolicyServiceOptions service_options;
   service_options.auth = auth->get();
-  const std::string metrics_listen = absl::GetFlag(FLAGS_metrics_listen);
+  const std::string metrics_listen = actioncache::rpc::MetricsListenFromFlags();
   auto registry = std::make_shared<prometheus::Registry>();
   actioncache::policy_grpc::PredictMetrics predict_metrics(*registry,
                                                            (*eng)->num_steps());
@@ -285,7 +273,8 @@ int Serve() {
   }
   actioncache::policy_grpc::PolicyServiceImpl service(
       service_options, eng->get(), cache->get() != nullptr, info);
-  auto runner = actioncache::rpc::ServerRunner::Start(server_options, {&service});
+  auto runner =
+      actioncache::rpc::ServerRunner::Start(server_options, {&service});
   if (!runner.ok()) {
     spdlog::critical("{}", runner.status().ToString());
     return 1;
@@ -293,18 +282,18 @@ int Serve() {
   (*runner)->SetServing(true);
   spdlog::info("serving on port {}, key space {}", (*runner)->port(),
                (*eng)->fingerprint());
-  absl::Notification stop;
   std::unique_ptr<actioncache::policy_grpc::NearCacheMetrics> near_metrics;
   if (cache->near && metrics) {
     near_metrics =
         std::make_unique<actioncache::policy_grpc::NearCacheMetrics>(*registry);
   }
-  std::thread maintenance(Maintain, &*cache, near_metrics.get(), &stop);
-  const int sig = actioncache::rpc::WaitForShutdownSignal();
-  spdlog::info("signal {}: draining", sig);
-  (*runner)->Drain([&service] { service.StartDraining(); });
-  stop.Notify();
-  maintenance.join();
+  {
+    Maintenance maintenance(&*cache, near_metrics.get());
+    actioncache::rpc::Periodic every_second(absl::Seconds(1),
+                                            [&] { maintenance.Tick(); });
+    actioncache::rpc::ServeUntilShutdown(
+        **runner, [&service] { service.StartDraining(); });
+  }
   (*eng)->FlushStaging();
   if (cache->local) cache->local->Checkpoint().IgnoreError();
   spdlog::info("stopped cleanly");
@@ -314,17 +303,12 @@ int Serve() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  actioncache::ParseProgramFlags(
-      argc, argv,
-      "Serves actioncache.v1.PolicyService for a TorchScript flow policy.\n"
-      "Usage: policy_server --model=policy.pt [--cache=host:port|embedded|none] "
-      "[--cache_mode=near|remote]");
-  if (absl::Status s = actioncache::rpc::SetLogLevel(
-          absl::GetFlag(FLAGS_log_level));
-      !s.ok()) {
-    spdlog::critical("{}", s.ToString());
+  if (!actioncache::rpc::InitServerProcess(
+          argc, argv,
+          "Serves actioncache.v1.PolicyService for a TorchScript flow "
+          "policy.\nUsage: policy_server --model=policy.pt "
+          "[--cache=host:port|embedded|none] [--cache_mode=near|remote]")) {
     return 1;
   }
-  actioncache::rpc::TuneServerProcess();
   return Serve();
 }

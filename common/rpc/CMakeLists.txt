@@ -9,9 +9,9 @@ target_link_libraries(ac_rpc
   PRIVATE gRPC::grpc++_reflection)
 
 # ac_rpc_flags: the servers' authentication flags (auth_flags.h),
-# --log_level's check (log_level.h) and process settings
-# (process_tuning.h).
+# --log_level's check (log_level.h), process settings (process_tuning.h),
+# and their shared flags, start-up and shutdown (server_flags.h).
 add_library(ac_rpc_flags src/auth_flags.cc src/log_level.cc
-  src/process_tuning.cc)
-target_link_libraries(ac_rpc_flags PUBLIC ac_rpc
-  PRIVATE absl::flags absl::synchronization spdlog::spdlog)
+  src/process_tuning.cc src/server_flags.cc)
+target_link_libraries(ac_rpc_flags PUBLIC ac_rpc absl::synchronization
+  PRIVATE absl::flags absl::flags_parse absl::flags_usage spdlog::spdlog)

@@ -1,6 +1,7 @@
 // Command-line parsing shared by the project's programs: --help lists the
-// program's own flags (those defined in a file ending in `suffix`, its
-// main.cc or *_bench.cc), not every Abseil flag linked in.
+// program's own flags (those defined in a file ending in one of
+// `suffixes`: its main.cc or *_bench.cc, and the servers' shared flags),
+// not every Abseil flag linked in.
 //
 // Header-only; a program using it links absl::flags_parse and
 // absl::flags_usage itself.
@@ -17,15 +18,18 @@
 
 namespace actioncache {
 
-// Returns the positional arguments (argv[0] first).
-inline std::vector<char*> ParseProgramFlags(int argc, char** argv,
-                                            const std::string& usage,
-                                            const std::string& suffix =
-                                                "main.cc") {
+// Returns the positional arguments (argv[0] first). --help lists the
+// flags of the files whose path ends in one of `suffixes`.
+inline std::vector<char*> ParseProgramFlags(
+    int argc, char** argv, const std::string& usage,
+    std::vector<std::string> suffixes = {"main.cc"}) {
   absl::SetProgramUsageMessage(usage);
   absl::FlagsUsageConfig config;
-  config.contains_help_flags = [suffix](absl::string_view path) {
-    return absl::EndsWith(path, suffix);
+  config.contains_help_flags = [suffixes](absl::string_view path) {
+    for (const std::string& suffix : suffixes) {
+      if (absl::EndsWith(path, suffix)) return true;
+    }
+    return false;
   };
   absl::SetFlagsUsageConfig(config);
   return absl::ParseCommandLine(argc, argv);
