@@ -36,6 +36,8 @@ if(ACTIONCACHE_BUILD_SERVICES)
   ac_add_test(observation_codec_test SOURCES observation_codec_test.cc
     LIBS ac_policy_grpc)
   ac_add_test(tensor_codec_test SOURCES tensor_codec_test.cc LIBS ac_rpc)
+  ac_add_test(server_flags_test SOURCES server_flags_test.cc
+    LIBS ac_rpc_flags absl::flags)
 endif()
 ac_add_test(sim_task_test SOURCES sim_task_test.cc LIBS ac_sim)
 ac_add_test(expert_corrector_test SOURCES expert_corrector_test.cc LIBS ac_sim)
