@@ -3,6 +3,7 @@
 // networked service, served from this process), p50 and p99.
 //
 //   build/bench/cache_lookup_bench [--queries=3000] [--capacities=3000,10000,30000]
+//       [--evict_mb=64]
 //       [--batch=8] [--index=false] [--clients=8,16,32 --seconds=5]
 //
 // Half the queries are near an entry (hits, value copied back), half are
@@ -48,6 +49,11 @@ ABSL_FLAG(bool, grpc, true, "also measure over gRPC loopback");
 ABSL_FLAG(int32_t, gap_us, 0,
           "idle time between lookups, as between a robot's control steps");
 ABSL_FLAG(int32_t, batch, 1, "keys per timed call (> 1: one LookupBatch)");
+ABSL_FLAG(int32_t, evict_mb, 0,
+          "before each timed lookup of the cache (not --index), write this "
+          "many MiB of other memory, as a policy server's encoder does "
+          "just before its lookup, so the keys start out of the CPU caches "
+          "(0: they stay warm)");
 ABSL_FLAG(bool, index, true,
           "also time the bare index (fp32 / fp16 / int8 pre-scans) and the "
           "peers (FAISS IndexFlatIP, Eigen GEMV) on the same keys");
@@ -150,9 +156,13 @@ Percentiles TimeLookups(cache::Cache& cache, const std::string& ns,
   int hits = 0;
   const int gap_us = absl::GetFlag(FLAGS_gap_us);
   const int batch = std::max(1, absl::GetFlag(FLAGS_batch));
+  std::vector<char> other(
+      (size_t{1} << 20) *
+      static_cast<size_t>(std::max(0, absl::GetFlag(FLAGS_evict_mb))));
   for (int i = 0; i < n + n / 10; ++i) {
     const std::vector<float> q = Queries(keys, d, i, batch, rng);
     if (gap_us > 0) absl::SleepFor(absl::Microseconds(gap_us));
+    for (size_t b = 0; b < other.size(); b += 64) ++other[b];
     const absl::Time start = absl::Now();
     const int h = Call(cache, ns, q, batch);
     const double t = absl::ToDoubleMicroseconds(absl::Now() - start);

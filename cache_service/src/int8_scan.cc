@@ -25,6 +25,7 @@ __attribute__((target("avx512f,avx512bw,avx512vl,avx512vnni"))) void Dot512(
     const int8_t* __restrict codes, int32_t offset, float* __restrict units) {
   for (size_t r = 0; r < rows; r += 4) {
     const size_t m = std::min<size_t>(4, rows - r);
+    PrefetchRowsAhead(keys, r, stride);
     const uint8_t* k[4];
     for (size_t i = 0; i < 4; ++i) {
       k[i] = keys + (r + std::min(i, m - 1)) * stride;

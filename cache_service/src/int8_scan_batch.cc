@@ -62,6 +62,7 @@ void DotInt8Batch(const uint8_t* keys, size_t rows, int stride,
                   float* units) {
   for (size_t r = 0; r < rows; r += kRows) {
     const size_t m = std::min(kRows, rows - r);
+    PrefetchRowsAhead(keys, r, stride);
     size_t b = 0;
     for (; b + kGroup <= n; b += kGroup) {
       Group<kGroup>(keys, r, m, rows, stride, codes + 2 * b * stride, q + b,
