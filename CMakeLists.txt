@@ -42,6 +42,8 @@ find_package(ZLIB REQUIRED)  # the store's entry checksums (crc32)
 # Optional: instruction tokenizers for models that read token ids.
 pkg_check_modules(SENTENCEPIECE IMPORTED_TARGET sentencepiece)
 find_package(spdlog REQUIRED)
+# The simulator's geometry (libeigen3-dev; headers only).
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 # The cache service's allocator: tcmalloc (libgoogle-perftools-dev), where
 # installed; glibc's malloc is about 8% of its CPU under load. Off in the
 # sanitizer and fuzz builds, which bring allocators of their own.

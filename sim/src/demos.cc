@@ -146,8 +146,7 @@ class EpisodeRunner {
   }
 
   static bool SameWaypoint(const Waypoint& a, const Waypoint& b) {
-    return a.tip.x == b.tip.x && a.tip.y == b.tip.y && a.tip.z == b.tip.z &&
-           a.roll == b.roll && a.gripper == b.gripper;
+    return a.tip == b.tip && a.roll == b.roll && a.gripper == b.gripper;
   }
 
   absl::Status StartHesitation(size_t waypoint) {

@@ -131,8 +131,8 @@ class DrawerTask final : public Task {
   }
 
   StepResult Collisions(const ArmPose& pose) const {
-    if (pose.tip.z < kCabinetHeight &&
-        Covers(scene_.bodies[kCabinet], pose.tip.x, pose.tip.y, 0.002)) {
+    if (pose.tip.z() < kCabinetHeight &&
+        Covers(scene_.bodies[kCabinet], pose.tip.head<2>(), 0.002)) {
       return {true, false, "hit the cabinet"};
     }
     return {};
@@ -147,17 +147,19 @@ class DrawerTask final : public Task {
   void Release() {
     held_ = false;
     Body& c = scene_.bodies[kCubeBody];
-    in_drawer_ = Covers(scene_.bodies[kTray], c.x, c.y, -kCube / 4);
+    in_drawer_ = Covers(scene_.bodies[kTray], Centre(c), -kCube / 4);
     c.z = in_drawer_ ? kTrayFloor : 0;
   }
 
   // A tip low in front of the handle and past it pushes the drawer in.
   void Push(const ArmPose& pose) {
     const Body& h = scene_.bodies[kHandle];
-    if (pose.tip.z > 0.045 || std::abs(pose.tip.y - h.y) > h.size_y / 2) return;
+    if (pose.tip.z() > 0.045 || std::abs(pose.tip.y() - h.y) > h.size_y / 2) {
+      return;
+    }
     const double handle_x = front_ - opening_ - 0.004;
-    if (pose.tip.x + 0.004 <= handle_x) return;
-    SetOpening(std::clamp(front_ - pose.tip.x - 0.008, 0.0, opening_));
+    if (pose.tip.x() + 0.004 <= handle_x) return;
+    SetOpening(std::clamp(front_ - pose.tip.x() - 0.008, 0.0, opening_));
   }
 
   Scene scene_;

@@ -1,8 +1,10 @@
 #include "actioncache/sim/expert.h"
 
+#include <Eigen/Core>
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
+#include "tasks.h"
 
 namespace actioncache::sim {
 
@@ -10,22 +12,20 @@ absl::StatusOr<std::vector<Joints>> PlanThrough(
     const Joints& from, const std::vector<Waypoint>& waypoints, double speed) {
   std::vector<Joints> plan;
   const ArmPose start = ForwardKinematics(from);
-  Vec3 at = start.tip;
+  Eigen::Vector3d at = start.tip;
   double tool_angle = start.tool_angle;
   for (const Waypoint& w : waypoints) {
-    const double dist = std::sqrt((w.tip.x - at.x) * (w.tip.x - at.x) +
-                                  (w.tip.y - at.y) * (w.tip.y - at.y) +
-                                  (w.tip.z - at.z) * (w.tip.z - at.z));
+    const double dist = Distance(at, w.tip);
     const int n = std::max(1, static_cast<int>(std::ceil(dist / speed)));
     for (int i = 1; i <= n; ++i) {
       const double f = static_cast<double>(i) / n;
-      const Vec3 p{at.x + f * (w.tip.x - at.x), at.y + f * (w.tip.y - at.y),
-                   at.z + f * (w.tip.z - at.z)};
+      const Eigen::Vector3d p = at + f * (w.tip - at);
       std::optional<Joints> q =
           InverseKinematicsDown(p, w.roll, w.gripper, tool_angle);
       if (!q) {
-        return absl::OutOfRangeError(absl::StrCat(
-            "waypoint (", p.x, ", ", p.y, ", ", p.z, ") is out of reach"));
+        return absl::OutOfRangeError(absl::StrCat("waypoint (", p.x(), ", ",
+                                                  p.y(), ", ", p.z(),
+                                                  ") is out of reach"));
       }
       tool_angle = ForwardKinematics(*q).tool_angle;
       plan.push_back(*q);

@@ -1,5 +1,6 @@
 #include "actioncache/sim/expert_corrector.h"
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -10,21 +11,15 @@
 namespace actioncache::sim {
 namespace {
 
-double Distance(const Vec3& a, const Vec3& b) {
-  return std::sqrt((a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y) +
-                   (a.z - b.z) * (a.z - b.z));
-}
-
 // Distance from p to the segment a -> b, and where along it p lies
 // (0 at a, 1 at b, unclamped).
-double ToSegment(const Vec3& p, const Vec3& a, const Vec3& b, double& along) {
-  const Vec3 ab{b.x - a.x, b.y - a.y, b.z - a.z};
-  const double len2 = ab.x * ab.x + ab.y * ab.y + ab.z * ab.z;
-  along = len2 > 0 ? ((p.x - a.x) * ab.x + (p.y - a.y) * ab.y +
-                      (p.z - a.z) * ab.z) / len2
-                   : 0;
+double ToSegment(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                 const Eigen::Vector3d& b, double& along) {
+  const Eigen::Vector3d ab = b - a;
+  const double len2 = Dot(ab, ab);
+  along = len2 > 0 ? Dot(p - a, ab) / len2 : 0;
   const double t = std::clamp(along, 0.0, 1.0);
-  return Distance(p, {a.x + t * ab.x, a.y + t * ab.y, a.z + t * ab.z});
+  return Distance(p, a + t * ab);
 }
 
 }  // namespace
@@ -60,7 +55,7 @@ bool ExpertCorrector::Past(const Joints& q, const std::vector<Waypoint>& w,
                std::abs(q[kGripper] - w[k].gripper) >= tolerance_.gripper)) {
     return false;
   }
-  const Vec3 tip = ForwardKinematics(q).tip;
+  const Eigen::Vector3d tip = ForwardKinematics(q).tip;
   const double d = Distance(tip, w[k].tip);
   if (w[k].reach > 0) return d < w[k].reach;
   if (d < tolerance_.travel) return true;

@@ -133,7 +133,7 @@ class PickPlaceTask final : public Task {
     b.z = 0;
     held_ = -1;
     for (int p = 0; p < 2; ++p) {
-      if (!Covers(scene_.bodies[p], b.x, b.y, 0.0)) continue;
+      if (!Covers(scene_.bodies[p], Centre(b), 0.0)) continue;
       const bool right = &b == &scene_.bodies[2 + target_block_] &&
                          p == target_pad_;
       return {true, right, absl::StrCat("put the ", b.name, " on the ",

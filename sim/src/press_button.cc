@@ -2,6 +2,8 @@
 // between the gripper's start and the target button. The expert passes
 // the post on its left (mode 0) or right (mode 1); the average of the two
 // runs into the post, so a policy that averages the modes fails.
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 
@@ -49,9 +51,9 @@ class PressButtonTask final : public Task {
     const Body& button = scene_.bodies[target_];
     // Unit vector across the post (perpendicular to start -> button).
     const double side = mode == 0 ? 1.0 : mode == 1 ? -1.0 : 0.0;
-    const double ax = -std::sin(post.yaw), ay = std::cos(post.yaw);
-    Waypoint pass{{post.x + side * kPass * ax, post.y + side * kPass * ay,
-                   kCruise}, 0, kGripperClosed};
+    const Eigen::Vector2d across(-std::sin(post.yaw), std::cos(post.yaw));
+    const Eigen::Vector2d by = Centre(post) + side * kPass * across;
+    Waypoint pass{{by.x(), by.y(), kCruise}, 0, kGripperClosed};
     Waypoint above{{button.x, button.y, kCruise - 0.02}, 0, kGripperClosed};
     Waypoint press{{button.x, button.y, 0.004}, 0, kGripperClosed, 0,
                    kSpotReach};
@@ -65,7 +67,7 @@ class PressButtonTask final : public Task {
 
  private:
   void PlaceButtons(SplitMix64& rng) {
-    const Vec3 start = ForwardKinematics(HomeJoints()).tip;
+    const Eigen::Vector3d start = ForwardKinematics(HomeJoints()).tip;
     for (;;) {
       scene_.bodies.clear();
       for (int i = 0; i < 3; ++i) {
@@ -81,7 +83,7 @@ class PressButtonTask final : public Task {
 
   // Buttons apart from each other, and the target far enough from the
   // start that a post fits between them.
-  bool Spread(const Vec3& start) const {
+  bool Spread(const Eigen::Vector3d& start) const {
     for (int i = 0; i < 3; ++i) {
       for (int j = i + 1; j < 3; ++j) {
         const Body &a = scene_.bodies[i], &b = scene_.bodies[j];
@@ -89,34 +91,31 @@ class PressButtonTask final : public Task {
       }
     }
     const Body& t = scene_.bodies[target_];
-    return std::hypot(t.x - start.x, t.y - start.y) > 0.12;
+    return std::hypot(t.x - start.x(), t.y - start.y()) > 0.12;
   }
 
   void PlacePost() {
-    const Vec3 start = ForwardKinematics(HomeJoints()).tip;
-    const Body& t = scene_.bodies[target_];
+    const Eigen::Vector2d start = ForwardKinematics(HomeJoints()).tip.head<2>();
+    const Eigen::Vector2d to = Centre(scene_.bodies[target_]) - start;
     // 40% of the way: room beyond it for the tilted tool above the button.
-    Body post{"post", Shape::kBox, {90, 90, 90},
-              start.x + 0.4 * (t.x - start.x), start.y + 0.4 * (t.y - start.y),
-              kPostDepth,
-              kPostWidth, std::atan2(t.y - start.y, t.x - start.x),
-              kPostHeight};
+    const Eigen::Vector2d at = start + 0.4 * to;
+    const double yaw = std::atan2(to.y(), to.x());
+    Body post{"post",     Shape::kBox, {90, 90, 90}, at.x(),     at.y(),
+              kPostDepth, kPostWidth,  yaw,          kPostHeight};
     scene_.bodies.push_back(post);
   }
 
   StepResult Contacts(const ArmPose& pose) const {
     const Body& post = scene_.bodies[3];
-    const Vec3 mid{(pose.tip.x + pose.wrist.x) / 2,
-                   (pose.tip.y + pose.wrist.y) / 2,
-                   (pose.tip.z + pose.wrist.z) / 2};
-    for (const Vec3& p : {pose.tip, mid, pose.wrist}) {
-      if (p.z < post.height && Covers(post, p.x, p.y, 0.008)) {
+    const Eigen::Vector3d mid = (pose.tip + pose.wrist) / 2;
+    for (const Eigen::Vector3d& p : {pose.tip, mid, pose.wrist}) {
+      if (p.z() < post.height && Covers(post, p.head<2>(), 0.008)) {
         return {true, false, "hit the post"};
       }
     }
-    if (pose.tip.z > kPressDepth) return {};
+    if (pose.tip.z() > kPressDepth) return {};
     for (int i = 0; i < 3; ++i) {
-      if (!Covers(scene_.bodies[i], pose.tip.x, pose.tip.y, 0.004)) continue;
+      if (!Covers(scene_.bodies[i], pose.tip.head<2>(), 0.004)) continue;
       const bool right = i == target_;
       return {true, right,
               absl::StrCat("pressed the ", kColorNames[i], " button")};
@@ -132,15 +131,17 @@ class PressButtonTask final : public Task {
 
 }  // namespace
 
-bool Covers(const Body& body, double x, double y, double margin) {
-  const double dx = x - body.x, dy = y - body.y;
+bool Covers(const Body& body, const Eigen::Vector2d& p, double margin) {
+  const Eigen::Vector2d d = p - Centre(body);
+  // std::hypot: Eigen's norm() rounds differently.
   if (body.shape == Shape::kDisc) {
-    return std::hypot(dx, dy) <= body.size_x / 2 + margin;
+    return std::hypot(d.x(), d.y()) <= body.size_x / 2 + margin;
   }
-  const double c = std::cos(body.yaw), s = std::sin(body.yaw);
-  const double u = c * dx + s * dy, v = -s * dx + c * dy;
-  return std::abs(u) <= body.size_x / 2 + margin &&
-         std::abs(v) <= body.size_y / 2 + margin;
+  // p in the body's own frame.
+  const Eigen::Vector2d local =
+      Eigen::Rotation2Dd(body.yaw).toRotationMatrix().transpose() * d;
+  return std::abs(local.x()) <= body.size_x / 2 + margin &&
+         std::abs(local.y()) <= body.size_y / 2 + margin;
 }
 
 double WrapAngle(double a) {
@@ -150,8 +151,9 @@ double WrapAngle(double a) {
 }
 
 bool GraspHolds(const GraspRule& rule, const ArmPose& pose, const Body& b) {
-  if (std::hypot(pose.tip.x - b.x, pose.tip.y - b.y) > rule.reach ||
-      pose.tip.z > b.z + b.height) {
+  const Eigen::Vector2d to = Centre(b) - pose.tip.head<2>();
+  if (std::hypot(to.x(), to.y()) > rule.reach ||
+      pose.tip.z() > b.z + b.height) {
     return false;
   }
   const double n = rule.symmetry;
@@ -160,9 +162,9 @@ bool GraspHolds(const GraspRule& rule, const ArmPose& pose, const Body& b) {
 }
 
 void CarryWith(const ArmPose& pose, double below, Body& body) {
-  body.x = pose.tip.x;
-  body.y = pose.tip.y;
-  body.z = std::max(0.0, pose.tip.z - below);
+  body.x = pose.tip.x();
+  body.y = pose.tip.y();
+  body.z = std::max(0.0, pose.tip.z() - below);
 }
 
 std::unique_ptr<Task> NewPressButtonTask() {

@@ -24,6 +24,8 @@
 //   above, with the same inner gap, in the 0.12 m scale.
 #include "actioncache/sim/render.h"
 
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cassert>
 #include <cmath>
@@ -51,10 +53,6 @@ constexpr double kGripperWide = 1.745;
 constexpr double kWristSpan = 0.12;
 constexpr double kMaxDarken = 0.6;
 constexpr double kDarkenDepth = 0.3;
-
-struct Vec2 {
-  double x = 0, y = 0;
-};
 
 uint8_t ToByte(double v) {
   return static_cast<uint8_t>(std::lround(std::clamp(v, 0.0, 255.0)));
@@ -84,26 +82,29 @@ void Set(Image& img, int row, int col, Rgb c) {
 
 double Top(const Body& b) { return b.z + b.height; }
 
-bool Covers(const Body& b, Vec2 p) {
-  const double dx = p.x - b.x, dy = p.y - b.y;
+bool Covers(const Body& b, const Eigen::Vector2d& p) {
+  const Eigen::Vector2d d = p - Eigen::Vector2d(b.x, b.y);
   if (b.shape == Shape::kDisc) {
     const double r = b.size_x / 2;
-    return dx * dx + dy * dy <= r * r;
+    return d.squaredNorm() <= r * r;
   }
-  const double c = std::cos(b.yaw), s = std::sin(b.yaw);
-  const double lx = c * dx + s * dy, ly = -s * dx + c * dy;
-  return std::abs(lx) <= b.size_x / 2 && std::abs(ly) <= b.size_y / 2;
+  // p in the body's own frame.
+  const Eigen::Vector2d local =
+      Eigen::Rotation2Dd(b.yaw).toRotationMatrix().transpose() * d;
+  return std::abs(local.x()) <= b.size_x / 2 &&
+         std::abs(local.y()) <= b.size_y / 2;
 }
 
 // Planar distance from p to segment ab; *t gets the nearest point's
 // parameter in [0, 1].
-double SegmentDistance(Vec2 p, Vec2 a, Vec2 b, double* t) {
-  const double ex = b.x - a.x, ey = b.y - a.y;
-  const double len2 = ex * ex + ey * ey;
-  *t = len2 > 1e-12
-           ? std::clamp(((p.x - a.x) * ex + (p.y - a.y) * ey) / len2, 0.0, 1.0)
-           : 0.0;
-  return std::hypot(p.x - (a.x + *t * ex), p.y - (a.y + *t * ey));
+double SegmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
+                       const Eigen::Vector2d& b, double* t) {
+  const Eigen::Vector2d e = b - a;
+  const double len2 = e.squaredNorm();
+  *t = len2 > 1e-12 ? std::clamp((p - a).dot(e) / len2, 0.0, 1.0) : 0.0;
+  // std::hypot: Eigen's norm() rounds differently.
+  const Eigen::Vector2d off = p - (a + *t * e);
+  return std::hypot(off.x(), off.y());
 }
 
 double JawOpening(const Joints& q) {
@@ -112,7 +113,7 @@ double JawOpening(const Joints& q) {
 }
 
 // Topmost-last body colour over the table, overhead shading.
-Rgb OverheadGround(const Scene& scene, Vec2 p) {
+Rgb OverheadGround(const Scene& scene, const Eigen::Vector2d& p) {
   Rgb c = kTableColor;
   for (const Body& b : scene.bodies) {
     if (!b.visible || !Covers(b, p)) continue;
@@ -123,17 +124,17 @@ Rgb OverheadGround(const Scene& scene, Vec2 p) {
 }
 
 // Grey of the last arm segment covering p, if any.
-bool ArmPixel(const ArmPose& pose, Vec2 p, Rgb* out) {
-  const Vec3* chain[] = {&pose.base, &pose.shoulder, &pose.elbow, &pose.wrist,
-                         &pose.tip};
+bool ArmPixel(const ArmPose& pose, const Eigen::Vector2d& p, Rgb* out) {
+  const Eigen::Vector3d* chain[] = {&pose.base, &pose.shoulder, &pose.elbow,
+                                    &pose.wrist, &pose.tip};
   bool hit = false;
   for (int i = 0; i + 1 < 5; ++i) {
-    const Vec3& a = *chain[i];
-    const Vec3& b = *chain[i + 1];
+    const Eigen::Vector3d& a = *chain[i];
+    const Eigen::Vector3d& b = *chain[i + 1];
     double t = 0;
-    if (SegmentDistance(p, {a.x, a.y}, {b.x, b.y}, &t) > kArmWidth / 2)
+    if (SegmentDistance(p, a.head<2>(), b.head<2>(), &t) > kArmWidth / 2)
       continue;
-    const double z = std::max(0.0, a.z + t * (b.z - a.z));
+    const double z = std::max(0.0, a.z() + t * (b.z() - a.z()));
     const double g =
         kArmGreyBase + std::min(kMaxArmLighten, kArmLightenPerMetre * z);
     *out = Lighten({0, 0, 0}, g);
@@ -142,15 +143,14 @@ bool ArmPixel(const ArmPose& pose, Vec2 p, Rgb* out) {
   return hit;
 }
 
-bool JawPixel(const ArmPose& pose, double opening, Vec2 p) {
-  const Vec2 d{std::cos(pose.yaw), std::sin(pose.yaw)};
-  const Vec2 n{-d.y, d.x};
+bool JawPixel(const ArmPose& pose, double opening, const Eigen::Vector2d& p) {
+  const Eigen::Vector2d d(std::cos(pose.yaw), std::sin(pose.yaw));
+  const Eigen::Vector2d n(-d.y(), d.x());
   const double offset = opening / 2 + kJawWidth / 2;
   for (const double side : {-1.0, 1.0}) {
-    const Vec2 c{pose.tip.x + side * offset * n.x,
-                 pose.tip.y + side * offset * n.y};
-    const Vec2 a{c.x - d.x * kJawLength / 2, c.y - d.y * kJawLength / 2};
-    const Vec2 b{c.x + d.x * kJawLength / 2, c.y + d.y * kJawLength / 2};
+    const Eigen::Vector2d c = pose.tip.head<2>() + side * offset * n;
+    const Eigen::Vector2d a = c - d * kJawLength / 2;
+    const Eigen::Vector2d b = c + d * kJawLength / 2;
     double t = 0;
     if (SegmentDistance(p, a, b, &t) <= kJawWidth / 2) return true;
   }
@@ -158,7 +158,7 @@ bool JawPixel(const ArmPose& pose, double opening, Vec2 p) {
 }
 
 // Wrist-camera ground colour at table point p, seen from height tip_z.
-Rgb WristGround(const Scene& scene, double tip_z, Vec2 p) {
+Rgb WristGround(const Scene& scene, double tip_z, const Eigen::Vector2d& p) {
   const Body* best = nullptr;
   for (const Body& b : scene.bodies) {
     if (!b.visible || Top(b) >= tip_z || !Covers(b, p)) continue;
@@ -186,8 +186,8 @@ Image RenderOverhead(const Scene& scene, int size) {
   const double dy = (kTableMaxY - kTableMinY) / img.width;
   for (int row = 0; row < img.height; ++row) {
     for (int col = 0; col < img.width; ++col) {
-      const Vec2 p{kTableMaxX - (row + 0.5) * dx,
-                   kTableMaxY - (col + 0.5) * dy};
+      const Eigen::Vector2d p(kTableMaxX - (row + 0.5) * dx,
+                              kTableMaxY - (col + 0.5) * dy);
       Rgb c = OverheadGround(scene, p);
       ArmPixel(pose, p, &c);
       if (JawPixel(pose, opening, p)) c = kJawColor;
@@ -201,8 +201,8 @@ Image RenderWrist(const Scene& scene, int size) {
   Image img = MakeImage(size);
   const ArmPose pose = ForwardKinematics(scene.joints);
   const double opening = JawOpening(scene.joints);
-  const Vec2 up{std::cos(pose.yaw), std::sin(pose.yaw)};
-  const Vec2 right{up.y, -up.x};
+  const Eigen::Vector2d up(std::cos(pose.yaw), std::sin(pose.yaw));
+  const Eigen::Vector2d right(up.y(), -up.x());
   for (int row = 0; row < img.height; ++row) {
     const double v = (0.5 - (row + 0.5) / img.height) * kWristSpan;
     for (int col = 0; col < img.width; ++col) {
@@ -212,9 +212,8 @@ Image RenderWrist(const Scene& scene, int size) {
         Set(img, row, col, kJawColor);
         continue;
       }
-      const Vec2 p{pose.tip.x + v * up.x + u * right.x,
-                   pose.tip.y + v * up.y + u * right.y};
-      Set(img, row, col, WristGround(scene, pose.tip.z, p));
+      const Eigen::Vector2d p = pose.tip.head<2>() + v * up + u * right;
+      Set(img, row, col, WristGround(scene, pose.tip.z(), p));
     }
   }
   return img;

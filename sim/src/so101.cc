@@ -7,8 +7,16 @@
 namespace actioncache::sim {
 namespace {
 
-constexpr double kShoulderR = kArm.shoulder_r, kShoulderZ = kArm.shoulder_z;
 constexpr double kUpper = kArm.upper, kLower = kArm.lower, kTool = kArm.tool;
+// The shoulder joint in the arm's plane: out from the pan axis, up.
+Eigen::Vector2d Shoulder() {
+  return Eigen::Vector2d(kArm.shoulder_r, kArm.shoulder_z);
+}
+
+// A link of `length` in the arm's plane at `angle` from vertical.
+Eigen::Vector2d Link(double length, double angle) {
+  return length * Eigen::Vector2d(std::sin(angle), std::cos(angle));
+}
 
 }  // namespace
 
@@ -34,23 +42,23 @@ Joints Clamp(const Joints& q) {
 
 ArmPose ForwardKinematics(const Joints& q) {
   const double c = std::cos(q[kPan]), s = std::sin(q[kPan]);
-  auto world = [&](double r, double z) { return Vec3{r * c, r * s, z}; };
+  // From the arm's plane (r out from the pan axis, z up) to the base frame.
+  auto world = [&](const Eigen::Vector2d& rz) {
+    return Eigen::Vector3d(rz.x() * c, rz.x() * s, rz.y());
+  };
   ArmPose p;
-  p.base = Vec3{0, 0, 0};
-  double r = kShoulderR, z = kShoulderZ;
-  p.shoulder = world(r, z);
+  p.base = Eigen::Vector3d::Zero();
+  Eigen::Vector2d rz = Shoulder();
+  p.shoulder = world(rz);
   double angle = q[kLift];
-  r += kUpper * std::sin(angle);
-  z += kUpper * std::cos(angle);
-  p.elbow = world(r, z);
+  rz += Link(kUpper, angle);
+  p.elbow = world(rz);
   angle += q[kElbow];
-  r += kLower * std::sin(angle);
-  z += kLower * std::cos(angle);
-  p.wrist = world(r, z);
+  rz += Link(kLower, angle);
+  p.wrist = world(rz);
   angle += q[kWrist];
-  r += kTool * std::sin(angle);
-  z += kTool * std::cos(angle);
-  p.tip = world(r, z);
+  rz += Link(kTool, angle);
+  p.tip = world(rz);
   p.tool_angle = angle;
   p.yaw = q[kPan] + q[kRoll];
   return p;
@@ -59,22 +67,24 @@ ArmPose ForwardKinematics(const Joints& q) {
 namespace {
 
 // Planar IK for a given tool angle phi (from vertical, pi = down).
-std::optional<Joints> SolveWithToolAngle(const Vec3& tip, double phi,
+std::optional<Joints> SolveWithToolAngle(const Eigen::Vector3d& tip, double phi,
                                          double roll, double gripper) {
   Joints q{};
-  q[kPan] = std::atan2(tip.y, tip.x);
-  const double r = std::hypot(tip.x, tip.y) - kTool * std::sin(phi) -
-                   kShoulderR;
-  const double z = tip.z - kTool * std::cos(phi) - kShoulderZ;
+  q[kPan] = std::atan2(tip.y(), tip.x());
+  // The wrist relative to the shoulder, in the arm's plane (std::hypot:
+  // Eigen's norm() rounds differently, and the plans are fixed to the bit).
+  const Eigen::Vector2d wrist =
+      Eigen::Vector2d(std::hypot(tip.x(), tip.y()), tip.z()) -
+      Link(kTool, phi) - Shoulder();
   const double cos_elbow =
-      (r * r + z * z - kUpper * kUpper - kLower * kLower) /
+      (wrist.squaredNorm() - kUpper * kUpper - kLower * kLower) /
       (2 * kUpper * kLower);
   if (cos_elbow < -1 || cos_elbow > 1) return std::nullopt;
   // Elbow up: the upper arm leans forward less than the line to the wrist.
   q[kElbow] = std::acos(cos_elbow);
   const double inner = std::atan2(kLower * std::sin(q[kElbow]),
                                   kUpper + kLower * std::cos(q[kElbow]));
-  q[kLift] = std::atan2(r, z) - inner;
+  q[kLift] = std::atan2(wrist.x(), wrist.y()) - inner;
   q[kWrist] = phi - q[kLift] - q[kElbow];
   q[kRoll] = roll;
   q[kGripper] = gripper;
@@ -88,8 +98,8 @@ std::optional<Joints> SolveWithToolAngle(const Vec3& tip, double phi,
 
 }  // namespace
 
-std::optional<Joints> InverseKinematicsDown(const Vec3& tip, double roll,
-                                            double gripper,
+std::optional<Joints> InverseKinematicsDown(const Eigen::Vector3d& tip,
+                                            double roll, double gripper,
                                             double preferred_tool_angle) {
   // Tool angles from pi - 0.9 (tilted back, for far targets) to pi + 0.6
   // (tilted forward, for near ones), tried nearest the preferred first so

@@ -17,11 +17,11 @@ Joints Partial(const Joints& from, const Joints& to, double f) {
 // The table stops the arm: the largest part of the move from `from` to
 // `to` that keeps the tip on or above the table (bisection, ~1 mm).
 Joints StopAtTable(const Joints& from, const Joints& to) {
-  if (ForwardKinematics(to).tip.z >= 0) return to;
+  if (ForwardKinematics(to).tip.z() >= 0) return to;
   double lo = 0, hi = 1;
   for (int i = 0; i < 10; ++i) {
     const double mid = (lo + hi) / 2;
-    (ForwardKinematics(Partial(from, to, mid)).tip.z >= 0 ? lo : hi) = mid;
+    (ForwardKinematics(Partial(from, to, mid)).tip.z() >= 0 ? lo : hi) = mid;
   }
   return Partial(from, to, lo);
 }

@@ -2,6 +2,7 @@
 #ifndef ACTIONCACHE_SIM_SRC_TASKS_H_
 #define ACTIONCACHE_SIM_SRC_TASKS_H_
 
+#include <Eigen/Core>
 #include <cmath>
 #include <memory>
 #include <vector>
@@ -20,6 +21,19 @@ inline constexpr double kSpotReach = 0.01;
 
 // Angle wrapped to (-pi, pi].
 double WrapAngle(double a);
+
+// a . b, summed x, y, z in that order. Eigen's dot() and norm() leave the
+// order of a sum of three to its vectorizer (and so to the build's
+// instruction set), and the expert's plans are fixed to the bit.
+inline double Dot(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return a.x() * b.x() + a.y() * b.y() + a.z() * b.z();
+}
+
+// |b - a|, in the order Dot sums.
+inline double Distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const Eigen::Vector3d d = b - a;
+  return std::sqrt(Dot(d, d));
+}
 
 // Grasping, shared by the tasks that pick things up.
 struct GraspRule {
@@ -56,8 +70,13 @@ inline double UniformIn(SplitMix64& rng, double lo, double hi) {
   return lo + (hi - lo) * static_cast<double>(rng.Next() >> 11) * 0x1.0p-53;
 }
 
-// Whether the table point (x, y) lies on `body`, grown by `margin`.
-bool Covers(const Body& body, double x, double y, double margin);
+// Where `body` stands on the table (x, y).
+inline Eigen::Vector2d Centre(const Body& body) {
+  return Eigen::Vector2d(body.x, body.y);
+}
+
+// Whether the table point `p` (x, y) lies on `body`, grown by `margin`.
+bool Covers(const Body& body, const Eigen::Vector2d& p, double margin);
 
 }  // namespace actioncache::sim
 

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Core>
 #include <cmath>
 
 #include "actioncache/common/splitmix64.h"
@@ -106,7 +107,8 @@ TEST(CorrectorTest, AnArmThatTurnedAndDescendsEarlyIsToldToGoOnDown) {
   task->Reset(4);
   ExpertCorrector expert(*task);
   const std::vector<Waypoint> w = task->ExpertWaypoints(0);
-  const Vec3 off{w[1].tip.x + 0.006, w[1].tip.y, w[1].tip.z - 0.02};
+  const Eigen::Vector3d off{w[1].tip.x() + 0.006, w[1].tip.y(),
+                            w[1].tip.z() - 0.02};
   auto path = PlanThrough(task->scene().joints,
                           {{off, w[1].roll, kGripperOpen, 12}});
   ASSERT_TRUE(path.ok()) << path.status();
@@ -123,7 +125,7 @@ TEST(CorrectorTest, AnArmThatTurnedAndDescendsEarlyIsToldToGoOnDown) {
   auto label = expert.Label(task->scene().joints, chunk, kHorizon);
   ASSERT_TRUE(label.ok()) << label.status();
   const Joints last = At(*label, kHorizon - 1);
-  EXPECT_LT(ForwardKinematics(last).tip.z, off.z - 0.01);
+  EXPECT_LT(ForwardKinematics(last).tip.z(), off.z() - 0.01);
   EXPECT_NEAR(last[kRoll], w[1].roll, 1e-6);
   EXPECT_NEAR(At(*label, 0)[kGripper], kGripperOpen, 1e-6);  // then grasps
 }
@@ -132,12 +134,13 @@ TEST(CorrectorTest, AnArmThatTurnedAndDescendsEarlyIsToldToGoOnDown) {
 // block from the spot of `mode`'s grasp, the jaws open at that mode's roll.
 void ComeDownBesideTheSpot(Task& task, ExpertCorrector& expert, int mode) {
   const std::vector<Waypoint> w = task.ExpertWaypoints(mode);
-  const double yaw = w[1].roll + std::atan2(w[2].tip.y, w[2].tip.x) - M_PI / 2;
-  const Vec3 off{w[2].tip.x + 0.015 * std::cos(yaw),
-                 w[2].tip.y + 0.015 * std::sin(yaw), w[2].tip.z};
+  const double yaw =
+      w[1].roll + std::atan2(w[2].tip.y(), w[2].tip.x()) - M_PI / 2;
+  const Eigen::Vector3d off{w[2].tip.x() + 0.015 * std::cos(yaw),
+                            w[2].tip.y() + 0.015 * std::sin(yaw), w[2].tip.z()};
   auto path = PlanThrough(
       task.scene().joints,
-      {{{off.x, off.y, w[1].tip.z}, w[1].roll, kGripperOpen, 0},
+      {{{off.x(), off.y(), w[1].tip.z()}, w[1].roll, kGripperOpen, 0},
        {off, w[1].roll, kGripperOpen, 0}});
   ASSERT_TRUE(path.ok()) << path.status();
   for (const Joints& q : *path) {
@@ -217,12 +220,13 @@ TEST(CorrectorTest, JawsThatHoldTheBlockOffTheSpotAreToldToLiftIt) {
   task->Reset(4);
   ExpertCorrector expert(*task);
   const std::vector<Waypoint> w = task->ExpertWaypoints(0);
-  const double yaw = w[1].roll + std::atan2(w[2].tip.y, w[2].tip.x) - M_PI / 2;
-  const Vec3 off{w[2].tip.x + 0.015 * std::cos(yaw),
-                 w[2].tip.y + 0.015 * std::sin(yaw), w[2].tip.z};
+  const double yaw =
+      w[1].roll + std::atan2(w[2].tip.y(), w[2].tip.x()) - M_PI / 2;
+  const Eigen::Vector3d off{w[2].tip.x() + 0.015 * std::cos(yaw),
+                            w[2].tip.y() + 0.015 * std::sin(yaw), w[2].tip.z()};
   auto path = PlanThrough(
       task->scene().joints,
-      {{{off.x, off.y, w[1].tip.z}, w[1].roll, kGripperOpen, 0},
+      {{{off.x(), off.y(), w[1].tip.z()}, w[1].roll, kGripperOpen, 0},
        {off, w[1].roll, kGripperOpen, 0},
        {off, w[1].roll, kGripperClosed, 12}});
   ASSERT_TRUE(path.ok()) << path.status();
@@ -237,7 +241,8 @@ TEST(CorrectorTest, JawsThatHoldTheBlockOffTheSpotAreToldToLiftIt) {
   for (int k = 0; k < kHorizon; ++k) {
     EXPECT_NEAR(At(*label, k)[kGripper], kGripperClosed, 1e-6) << "step " << k;
   }
-  EXPECT_GT(ForwardKinematics(At(*label, kHorizon - 1)).tip.z, off.z + 0.02);
+  EXPECT_GT(ForwardKinematics(At(*label, kHorizon - 1)).tip.z(),
+            off.z() + 0.02);
 }
 
 TEST(CorrectorTest, ACubeLetGoOfInTheTrayOffTheSpotIsLeftThere) {
@@ -256,8 +261,8 @@ TEST(CorrectorTest, ACubeLetGoOfInTheTrayOffTheSpotIsLeftThere) {
   }
   ASSERT_TRUE(task->HoldsTarget());
   const Joints q = task->scene().joints;
-  const Vec3 tip = ForwardKinematics(q).tip;
-  const Vec3 off{tip.x, tip.y + 0.015, tip.z};
+  const Eigen::Vector3d tip = ForwardKinematics(q).tip;
+  const Eigen::Vector3d off{tip.x(), tip.y() + 0.015, tip.z()};
   auto path = PlanThrough(q, {{off, q[kRoll], kGripperClosed, 0},
                               {off, q[kRoll], kGripperOpen, 12}});
   ASSERT_TRUE(path.ok()) << path.status();
@@ -269,7 +274,7 @@ TEST(CorrectorTest, ACubeLetGoOfInTheTrayOffTheSpotIsLeftThere) {
   EXPECT_EQ(expert.next_waypoint(0), release + 1);
   auto label = expert.Label(task->scene().joints, {}, kHorizon);
   ASSERT_TRUE(label.ok()) << label.status();
-  EXPECT_GT(ForwardKinematics(At(*label, kHorizon - 1)).tip.z, off.z);
+  EXPECT_GT(ForwardKinematics(At(*label, kHorizon - 1)).tip.z(), off.z());
 }
 
 TEST(CorrectorTest, ADroppedBlockIsGraspedAgainWhereItLies) {
@@ -291,7 +296,7 @@ TEST(CorrectorTest, ADroppedBlockIsGraspedAgainWhereItLies) {
   ASSERT_FALSE(task->HoldsTarget());
   expert.Track();
   EXPECT_EQ(expert.next_waypoint(0), 2u);  // the spot above the block
-  const Vec3 tip = ForwardKinematics(task->scene().joints).tip;
+  const Eigen::Vector3d tip = ForwardKinematics(task->scene().joints).tip;
   const Body* block = nullptr;
   for (const Body& b : task->scene().bodies) {
     if (task->instruction().find(b.name) != std::string::npos &&
@@ -302,9 +307,9 @@ TEST(CorrectorTest, ADroppedBlockIsGraspedAgainWhereItLies) {
   ASSERT_NE(block, nullptr);
   auto label = expert.Label(task->scene().joints, {}, kHorizon);
   ASSERT_TRUE(label.ok()) << label.status();
-  const Vec3 to = ForwardKinematics(At(*label, kHorizon - 1)).tip;
-  auto to_block = [&](const Vec3& p) {
-    return std::hypot(p.x - block->x, p.y - block->y, p.z - 0.012);
+  const Eigen::Vector3d to = ForwardKinematics(At(*label, kHorizon - 1)).tip;
+  auto to_block = [&](const Eigen::Vector3d& p) {
+    return std::hypot(p.x() - block->x, p.y() - block->y, p.z() - 0.012);
   };
   EXPECT_LT(to_block(to), to_block(tip) - 0.01);
   EXPECT_GT(At(*label, 0)[kGripper], 1.0);  // jaws open to grasp again

@@ -238,8 +238,10 @@ TEST(RenderOverheadTest, ArmIsDrawnAlongProjectedUpperArm) {
     scene.joints[kElbow] = -0.6;
     const ArmPose pose = ForwardKinematics(scene.joints);
     const double t = 0.7;
-    const double x = pose.shoulder.x + t * (pose.elbow.x - pose.shoulder.x);
-    const double y = pose.shoulder.y + t * (pose.elbow.y - pose.shoulder.y);
+    const double x =
+        pose.shoulder.x() + t * (pose.elbow.x() - pose.shoulder.x());
+    const double y =
+        pose.shoulder.y() + t * (pose.elbow.y() - pose.shoulder.y());
     ASSERT_GT(x, kTableMinX + 0.01) << "upper arm should reach the table";
     ASSERT_LT(std::abs(y), kTableMaxY);
     const Image img = RenderOverhead(scene);
@@ -256,8 +258,8 @@ TEST(RenderOverheadTest, ArmIsDrawnOverBodies) {
   Scene scene;
   scene.joints = ArmOverTable();
   const ArmPose pose = ForwardKinematics(scene.joints);
-  const double x = (pose.elbow.x + pose.wrist.x) / 2;
-  const double y = (pose.elbow.y + pose.wrist.y) / 2;
+  const double x = (pose.elbow.x() + pose.wrist.x()) / 2;
+  const double y = (pose.elbow.y() + pose.wrist.y()) / 2;
   scene.bodies.push_back(
       MakeBody(Shape::kBox, {255, 0, 0}, x, y, 0.06, 0.06, 0.02));
   const Image img = RenderOverhead(scene);
@@ -269,14 +271,14 @@ TEST(RenderOverheadTest, JawsAreDrawnBesideTheTip) {
   Scene scene;
   scene.joints = ArmOverTable(0, 0, 1.745);  // wide open: 0.04 m gap
   const ArmPose pose = ForwardKinematics(scene.joints);
-  ASSERT_GT(pose.tip.x, kTableMinX + 0.02);
+  ASSERT_GT(pose.tip.x(), kTableMinX + 0.02);
   const Image img = RenderOverhead(scene);
   // Jaw centres at 0.02 + 0.004 m either side of the tip, across the yaw
   // direction; look for jaw colour within one pixel of each.
   const double nx = -std::sin(pose.yaw), ny = std::cos(pose.yaw);
   for (const double side : {-1.0, 1.0}) {
-    const Pixel p = OverheadPixel(pose.tip.x + side * 0.024 * nx,
-                                  pose.tip.y + side * 0.024 * ny);
+    const Pixel p = OverheadPixel(pose.tip.x() + side * 0.024 * nx,
+                                  pose.tip.y() + side * 0.024 * ny);
     bool found = false;
     for (int dr = -1; dr <= 1; ++dr) {
       for (int dc = -1; dc <= 1; ++dc) {
@@ -299,11 +301,11 @@ TEST(RenderWristTest, BodyUnderTipAppearsDistantBodyDoesNot) {
   Scene scene;
   scene.joints = ArmOverTable();
   const ArmPose pose = ForwardKinematics(scene.joints);
-  ASSERT_GT(pose.tip.z, 0.02);
-  scene.bodies.push_back(MakeBody(Shape::kBox, {30, 30, 230}, pose.tip.x,
-                                  pose.tip.y, 0.04, 0.04, 0.01));
-  scene.bodies.push_back(MakeBody(Shape::kBox, {30, 230, 30}, pose.tip.x,
-                                  pose.tip.y + 0.15, 0.04, 0.04, 0.01));
+  ASSERT_GT(pose.tip.z(), 0.02);
+  scene.bodies.push_back(MakeBody(Shape::kBox, {30, 30, 230}, pose.tip.x(),
+                                  pose.tip.y(), 0.04, 0.04, 0.01));
+  scene.bodies.push_back(MakeBody(Shape::kBox, {30, 230, 30}, pose.tip.x(),
+                                  pose.tip.y() + 0.15, 0.04, 0.04, 0.01));
   const Image img = RenderWrist(scene);
   EXPECT_TRUE(IsBlueish(img.At(kSize / 2, kSize / 2)));
   EXPECT_TRUE(IsBlueish(img.At(kSize / 2 - 1, kSize / 2 - 1)));
@@ -323,11 +325,12 @@ TEST(RenderWristTest, BodiesAboveTheTipAreNotSeen) {
   Scene scene;
   scene.joints = ArmOverTable();
   const ArmPose pose = ForwardKinematics(scene.joints);
-  ASSERT_GT(pose.tip.z, 0.02);
-  scene.bodies.push_back(MakeBody(Shape::kBox, {30, 30, 230}, pose.tip.x,
-                                  pose.tip.y, 0.04, 0.04, 0.01));
-  scene.bodies.push_back(MakeBody(Shape::kBox, {255, 0, 0}, pose.tip.x,
-                                  pose.tip.y, 0.06, 0.06, pose.tip.z + 0.05));
+  ASSERT_GT(pose.tip.z(), 0.02);
+  scene.bodies.push_back(MakeBody(Shape::kBox, {30, 30, 230}, pose.tip.x(),
+                                  pose.tip.y(), 0.04, 0.04, 0.01));
+  scene.bodies.push_back(MakeBody(Shape::kBox, {255, 0, 0}, pose.tip.x(),
+                                  pose.tip.y(), 0.06, 0.06,
+                                  pose.tip.z() + 0.05));
   const Image img = RenderWrist(scene);
   EXPECT_TRUE(IsBlueish(img.At(kSize / 2, kSize / 2)));
 }
@@ -336,13 +339,13 @@ TEST(RenderWristTest, FartherBelowTheTipIsDarker) {
   Scene scene;
   scene.joints = ArmOverTable();
   const ArmPose pose = ForwardKinematics(scene.joints);
-  ASSERT_GT(pose.tip.z, 0.02);
+  ASSERT_GT(pose.tip.z(), 0.02);
   const Rgb color{30, 30, 230};
-  Body b =
-      MakeBody(Shape::kBox, color, pose.tip.x, pose.tip.y, 0.04, 0.04, 0.002);
+  Body b = MakeBody(Shape::kBox, color, pose.tip.x(), pose.tip.y(), 0.04, 0.04,
+                    0.002);
   scene.bodies = {b};
   const Rgb low = RenderWrist(scene).At(kSize / 2, kSize / 2);
-  b.height = pose.tip.z - 0.005;
+  b.height = pose.tip.z() - 0.005;
   scene.bodies = {b};
   const Rgb high = RenderWrist(scene).At(kSize / 2, kSize / 2);
   EXPECT_GT(Brightness(high), Brightness(low));
@@ -354,16 +357,16 @@ TEST(RenderWristTest, ImageUpIsTheGraspYaw) {
   Scene scene;
   scene.joints = ArmOverTable(0.3, 0.5);
   const ArmPose pose = ForwardKinematics(scene.joints);
-  ASSERT_GT(pose.tip.z, 0.02);
+  ASSERT_GT(pose.tip.z(), 0.02);
   const double c = std::cos(pose.yaw), s = std::sin(pose.yaw);
   // Red marker 0.04 m along the yaw direction, green one 0.04 m to the
   // image's right (yaw direction turned clockwise seen from above).
   scene.bodies.push_back(MakeBody(Shape::kDisc, {255, 0, 0},
-                                  pose.tip.x + 0.04 * c, pose.tip.y + 0.04 * s,
-                                  0.02, 0.02, 0.005));
+                                  pose.tip.x() + 0.04 * c,
+                                  pose.tip.y() + 0.04 * s, 0.02, 0.02, 0.005));
   scene.bodies.push_back(MakeBody(Shape::kDisc, {0, 255, 0},
-                                  pose.tip.x + 0.04 * s, pose.tip.y - 0.04 * c,
-                                  0.02, 0.02, 0.005));
+                                  pose.tip.x() + 0.04 * s,
+                                  pose.tip.y() - 0.04 * c, 0.02, 0.02, 0.005));
   const Image img = RenderWrist(scene);
   const Pixel up = WristPixel(0, 0.04);
   const Pixel right = WristPixel(0.04, 0);

@@ -3,6 +3,7 @@
 // fails).
 #include <gtest/gtest.h>
 
+#include <Eigen/Core>
 #include <cmath>
 
 #include "actioncache/sim/demos.h"
@@ -29,9 +30,9 @@ TEST(So101Test, InverseKinematicsReachesTheWorkspace) {
         auto q = InverseKinematicsDown({x, y, z}, 0.3, 0.5);
         ASSERT_TRUE(q.has_value()) << x << " " << y << " " << z;
         const ArmPose p = ForwardKinematics(*q);
-        EXPECT_NEAR(p.tip.x, x, 1e-9);
-        EXPECT_NEAR(p.tip.y, y, 1e-9);
-        EXPECT_NEAR(p.tip.z, z, 1e-9);
+        EXPECT_NEAR(p.tip.x(), x, 1e-9);
+        EXPECT_NEAR(p.tip.y(), y, 1e-9);
+        EXPECT_NEAR(p.tip.z(), z, 1e-9);
         EXPECT_GT(p.tool_angle, M_PI - 0.95);  // pointing down-ish
         EXPECT_EQ(Clamp(*q), *q);
       }
@@ -58,9 +59,9 @@ TEST(So101Test, TableStopsTheTip) {
   Joints q = HomeJoints();
   for (int i = 0; i < 100; ++i) {
     q = MoveToward(q, *below);
-    ASSERT_GE(ForwardKinematics(q).tip.z, 0.0) << "step " << i;
+    ASSERT_GE(ForwardKinematics(q).tip.z(), 0.0) << "step " << i;
   }
-  EXPECT_LT(ForwardKinematics(q).tip.z, 0.01);  // resting on the surface
+  EXPECT_LT(ForwardKinematics(q).tip.z(), 0.01);  // resting on the surface
 }
 
 TEST(PressButtonTest, LayoutIsDeterministicBySeed) {
@@ -112,7 +113,7 @@ TEST_P(TurnAboveTest, RollStaysNeutralUntilAboveTheObject) {
     for (int mode : {0, 1}) {
       task->Reset(seed);
       const std::vector<Waypoint> w = task->ExpertWaypoints(mode);
-      const Vec3 above = w[0].tip;
+      const Eigen::Vector3d above = w[0].tip;
       auto plan = PlanThrough(task->scene().joints, w);
       ASSERT_TRUE(plan.ok()) << plan.status();
       Joints q = task->scene().joints;
@@ -120,10 +121,11 @@ TEST_P(TurnAboveTest, RollStaysNeutralUntilAboveTheObject) {
       for (size_t i = 0; i < plan->size() && !turned; ++i) {
         const Joints next = MoveToward(q, (*plan)[i]);
         const ArmPose p = ForwardKinematics(next);
-        const double off = std::hypot(p.tip.x - above.x, p.tip.y - above.y);
+        const double off =
+            std::hypot(p.tip.x() - above.x(), p.tip.y() - above.y());
         if (next[kRoll] != HomeJoints()[kRoll]) {
           EXPECT_LT(off, 1e-3) << "turning before reaching the object";
-          EXPECT_NEAR(p.tip.z, above.z, 1e-3) << "turning while descending";
+          EXPECT_NEAR(p.tip.z(), above.z(), 1e-3) << "turning while descending";
           turned = true;
         }
         q = next;

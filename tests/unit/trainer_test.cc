@@ -191,9 +191,9 @@ TEST(TrainerTest, PoseTermsAreTheArmsForwardKinematics) {
     const std::vector<float> t = PoseTerms(q);
     ASSERT_EQ(t.size(), 9u);
     const sim::ArmPose p = sim::ForwardKinematics(q);
-    EXPECT_NEAR(t[0], 10 * p.tip.x, 1e-4);
-    EXPECT_NEAR(t[1], 10 * p.tip.y, 1e-4);
-    EXPECT_NEAR(t[2], 10 * p.tip.z, 1e-4);
+    EXPECT_NEAR(t[0], 10 * p.tip.x(), 1e-4);
+    EXPECT_NEAR(t[1], 10 * p.tip.y(), 1e-4);
+    EXPECT_NEAR(t[2], 10 * p.tip.z(), 1e-4);
     for (int k : {1, 2, 4}) {
       const int i = k == 1 ? 3 : k == 2 ? 5 : 7;
       EXPECT_NEAR(t[i], std::cos(k * p.yaw), 1e-5) << k;

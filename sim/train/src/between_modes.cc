@@ -1,5 +1,6 @@
 #include "actioncache/train/between_modes.h"
 
+#include <Eigen/Core>
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
@@ -15,19 +16,19 @@ namespace {
 // The average's first waypoint and the unit vector across its path,
 // toward mode 0's first waypoint.
 struct Midline {
-  sim::Vec3 average;
-  sim::Vec3 across;
+  Eigen::Vector2d average;
+  Eigen::Vector2d across;
 };
 
 absl::StatusOr<Midline> MidlineOf(const sim::Task& task) {
-  const sim::Vec3 a = task.ExpertWaypoints(-1)[0].tip;
-  const sim::Vec3 m = task.ExpertWaypoints(0)[0].tip;
-  const double dx = m.x - a.x, dy = m.y - a.y, n = std::hypot(dx, dy);
+  const Eigen::Vector2d a = task.ExpertWaypoints(-1)[0].tip.head<2>();
+  const Eigen::Vector2d d = task.ExpertWaypoints(0)[0].tip.head<2>() - a;
+  const double n = std::hypot(d.x(), d.y());
   if (n < 1e-3) {
     return absl::InvalidArgumentError(absl::StrCat(
         task.name(), ": the modes do not part at the first waypoint"));
   }
-  return Midline{a, sim::Vec3{dx / n, dy / n, 0}};
+  return Midline{a, d / n};
 }
 
 // Moves the arm `steps` steps along the average's plan to its first
@@ -47,9 +48,8 @@ double TowardAMode(const std::vector<float>& chunk, const Midline& line) {
   sim::Joints q;
   const size_t last = chunk.size() - sim::kNumJoints;
   for (int j = 0; j < sim::kNumJoints; ++j) q[j] = chunk[last + j];
-  const sim::Vec3 tip = sim::ForwardKinematics(q).tip;
-  const sim::Vec3& a = line.average;
-  return std::abs((tip.x - a.x) * line.across.x + (tip.y - a.y) * line.across.y);
+  const Eigen::Vector2d tip = sim::ForwardKinematics(q).tip.head<2>();
+  return std::abs((tip - line.average).dot(line.across));
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "actioncache/train/corrections.h"
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -55,10 +56,10 @@ void GradeFirstGrasp(Robot& r, bool were_shut) {
     return;
   }
   const std::vector<sim::Waypoint> w = r.task->ExpertWaypoints(0);
-  const sim::Vec3 tip = sim::ForwardKinematics(q).tip;
-  const bool near = !w.empty() && std::hypot(tip.x - w[0].tip.x,
-                                             tip.y - w[0].tip.y) <
-                                      FirstGrasps::kNear;
+  const Eigen::Vector3d tip = sim::ForwardKinematics(q).tip;
+  const bool near =
+      !w.empty() && std::hypot(tip.x() - w[0].tip.x(), tip.y() - w[0].tip.y()) <
+                        FirstGrasps::kNear;
   r.first_grasp = near ? Robot::Grasp::kNear : Robot::Grasp::kOff;
 }
 

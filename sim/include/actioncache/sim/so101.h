@@ -16,6 +16,7 @@
 #ifndef ACTIONCACHE_SIM_SO101_H_
 #define ACTIONCACHE_SIM_SO101_H_
 
+#include <Eigen/Core>
 #include <array>
 #include <cmath>
 #include <optional>
@@ -34,13 +35,14 @@ struct JointLimit {
 const std::array<JointLimit, kNumJoints>& JointLimits();
 Joints Clamp(const Joints& q);
 
-struct Vec3 {
-  double x = 0, y = 0, z = 0;
-};
-
-// Positions along the chain for drawing and contact checks.
+// Positions along the chain for drawing and contact checks (metres, in
+// the base frame).
 struct ArmPose {
-  Vec3 base, shoulder, elbow, wrist, tip;
+  Eigen::Vector3d base = Eigen::Vector3d::Zero();
+  Eigen::Vector3d shoulder = Eigen::Vector3d::Zero();
+  Eigen::Vector3d elbow = Eigen::Vector3d::Zero();
+  Eigen::Vector3d wrist = Eigen::Vector3d::Zero();
+  Eigen::Vector3d tip = Eigen::Vector3d::Zero();
   double tool_angle = 0;  // lift + elbow + wrist; pi points straight down
   double yaw = 0;         // pan + roll when pointing down (grasp yaw)
 };
@@ -52,8 +54,8 @@ ArmPose ForwardKinematics(const Joints& q);
 // joint limits allow, between pi - 0.9 (tilted back, for far targets) and
 // pi + 0.6 (tilted forward, for near ones); the given wrist roll and
 // gripper opening; nullopt if out of reach. Elbow-up solution.
-std::optional<Joints> InverseKinematicsDown(const Vec3& tip, double roll,
-                                            double gripper,
+std::optional<Joints> InverseKinematicsDown(const Eigen::Vector3d& tip,
+                                            double roll, double gripper,
                                             double preferred_tool_angle = M_PI);
 
 // Home posture: arm folded up and back, gripper open.

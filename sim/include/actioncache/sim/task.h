@@ -12,6 +12,7 @@
 #ifndef ACTIONCACHE_SIM_TASK_H_
 #define ACTIONCACHE_SIM_TASK_H_
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -23,7 +24,7 @@ namespace actioncache::sim {
 
 // A gripper-tip waypoint of a scripted expert.
 struct Waypoint {
-  Vec3 tip;
+  Eigen::Vector3d tip = Eigen::Vector3d::Zero();
   double roll = 0;
   double gripper = kGripperOpen;
   int hold = 0;  // extra steps to stay here (e.g. while the jaws close)
