@@ -42,8 +42,14 @@ find_package(ZLIB REQUIRED)  # the store's entry checksums (crc32)
 # Optional: instruction tokenizers for models that read token ids.
 pkg_check_modules(SENTENCEPIECE IMPORTED_TARGET sentencepiece)
 find_package(spdlog REQUIRED)
-# The simulator's geometry (libeigen3-dev; headers only).
-find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+# The simulator's geometry (libeigen3-dev; headers only). An engine-only
+# build (no services, no tests, e.g. on a GPU machine) may go without it,
+# and then without the simulator.
+if(ACTIONCACHE_BUILD_SERVICES OR ACTIONCACHE_BUILD_TESTS)
+  find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+else()
+  find_package(Eigen3 3.4 QUIET NO_MODULE)
+endif()
 # The cache service's allocator: tcmalloc (libgoogle-perftools-dev), where
 # installed; glibc's malloc is about 8% of its CPU under load. Off in the
 # sanitizer and fuzz builds, which bring allocators of their own.
@@ -87,7 +93,11 @@ if(ACTIONCACHE_BUILD_SERVICES)
   add_subdirectory(client)
 endif()
 add_subdirectory(server)
-add_subdirectory(sim)
+if(Eigen3_FOUND)
+  add_subdirectory(sim)
+else()
+  message(STATUS "Eigen not found: the simulator is not built")
+endif()
 if(ACTIONCACHE_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
