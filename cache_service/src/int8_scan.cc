@@ -18,28 +18,39 @@ using int8::Code;
 using int8::MaxAbs;
 using int8::UpperFloat;
 
-// Four rows per pass with four independent accumulators; rows past the
-// end repeat the last one and are not stored.
+// Eight rows per pass, eight accumulators updated in place (enough
+// independent chains to keep the multiply-adds busy); rows past the end
+// repeat the last one and are not stored.
 __attribute__((target("avx512f,avx512bw,avx512vl,avx512vnni"))) void Dot512(
     const uint8_t* __restrict keys, size_t rows, int stride,
     const int8_t* __restrict codes, int32_t offset, float* __restrict units) {
-  for (size_t r = 0; r < rows; r += 4) {
-    const size_t m = std::min<size_t>(4, rows - r);
+  for (size_t r = 0; r < rows; r += 8) {
+    const size_t m = std::min<size_t>(8, rows - r);
     PrefetchRowsAhead(keys, r, stride);
-    const uint8_t* k[4];
-    for (size_t i = 0; i < 4; ++i) {
-      k[i] = keys + (r + std::min(i, m - 1)) * stride;
-    }
-    __m512i a[4];
-    for (int i = 0; i < 4; ++i) a[i] = _mm512_setzero_si512();
+    PrefetchRowsAhead(keys, r + 4, stride);
+    auto row = [&](size_t i) {
+      return keys + (r + std::min(i, m - 1)) * stride;
+    };
+    const uint8_t *k0 = row(0), *k1 = row(1), *k2 = row(2), *k3 = row(3);
+    const uint8_t *k4 = row(4), *k5 = row(5), *k6 = row(6), *k7 = row(7);
+    __m512i a0 = _mm512_setzero_si512(), a1 = a0, a2 = a0, a3 = a0;
+    __m512i a4 = a0, a5 = a0, a6 = a0, a7 = a0;
     for (int j = 0; j < stride; j += 64) {
       const __m512i q = _mm512_loadu_si512(codes + j);
-#pragma GCC unroll 4
-      for (int i = 0; i < 4; ++i) {
-        a[i] = _mm512_dpbusd_epi32(a[i], _mm512_loadu_si512(k[i] + j), q);
-      }
+      DotAccumulate(a0, _mm512_loadu_si512(k0 + j), q);
+      DotAccumulate(a1, _mm512_loadu_si512(k1 + j), q);
+      DotAccumulate(a2, _mm512_loadu_si512(k2 + j), q);
+      DotAccumulate(a3, _mm512_loadu_si512(k3 + j), q);
+      DotAccumulate(a4, _mm512_loadu_si512(k4 + j), q);
+      DotAccumulate(a5, _mm512_loadu_si512(k5 + j), q);
+      DotAccumulate(a6, _mm512_loadu_si512(k6 + j), q);
+      DotAccumulate(a7, _mm512_loadu_si512(k7 + j), q);
     }
-    StoreFirst(units + r, Int8Units(Sum4(a[0], a[1], a[2], a[3]), offset), m);
+    StoreFirst(units + r, Int8Units(Sum4(a0, a1, a2, a3), offset),
+               std::min<size_t>(m, 4));
+    if (m > 4) {
+      StoreFirst(units + r + 4, Int8Units(Sum4(a4, a5, a6, a7), offset), m - 4);
+    }
   }
 }
 

@@ -2,9 +2,10 @@
 //
 // Scoring n queries one after another reads the key matrix n times. Here
 // a block of four key rows is loaded once and multiplied into the
-// accumulators of up to four queries' coarse codes (16 in registers).
-// The sums are exact integers in any order, so each value equals
-// DotInt8's and a batch picks the same candidates as n single lookups.
+// accumulators of four queries' coarse codes (16 in registers); a group
+// of fewer than four repeats its last query and stores only its own. The
+// sums are exact integers in any order, so each value equals DotInt8's
+// and a batch picks the same candidates as n single lookups.
 #include <immintrin.h>
 
 #include <algorithm>
@@ -15,43 +16,53 @@
 namespace actioncache::cache {
 namespace {
 
-constexpr size_t kRows = 4;  // key rows per block
-constexpr int kGroup = 4;    // queries per group
+constexpr size_t kRows = 4;   // key rows per block
+constexpr size_t kGroup = 4;  // queries per group
 
-// Rows [r, r + m) (m <= 4) against Q queries whose codes start at `codes`
-// (2 x stride each), into units[b * rows + r + i].
-template <int Q>
+// One query's codes q against four key rows x0..x3, into a0..a3.
+__attribute__((target("avx512f,avx512vnni"))) inline void Row4(
+    __m512i& a0, __m512i& a1, __m512i& a2, __m512i& a3, __m512i x0, __m512i x1,
+    __m512i x2, __m512i x3, __m512i q) {
+  DotAccumulate(a0, x0, q);
+  DotAccumulate(a1, x1, q);
+  DotAccumulate(a2, x2, q);
+  DotAccumulate(a3, x3, q);
+}
+
+// Queries [b, b + count) of the batch (count <= 4), with codes at
+// codes + 2 b stride, against rows [r, r + m) (m <= 4), into
+// units[(b + i) * rows + r ..]. The 16 accumulators are named so that
+// each stays in a register, updated in place (DotAccumulate).
 __attribute__((target("avx512f,avx512bw,avx512vl,avx512vnni"))) void Group(
     const uint8_t* __restrict keys, size_t r, size_t m, size_t rows, int stride,
-    const int8_t* __restrict codes, const Int8Query* q,
+    const int8_t* __restrict codes, const Int8Query* q, size_t b, size_t count,
     float* __restrict units) {
-  const uint8_t* k[kRows];
-  for (size_t i = 0; i < kRows; ++i) {
-    k[i] = keys + (r + std::min(i, m - 1)) * stride;
-  }
-  __m512i a[Q][kRows];
-#pragma GCC unroll 4
-  for (int b = 0; b < Q; ++b) {
-#pragma GCC unroll 4
-    for (size_t i = 0; i < kRows; ++i) a[b][i] = _mm512_setzero_si512();
-  }
+  auto row = [&](size_t i) { return keys + (r + std::min(i, m - 1)) * stride; };
+  auto code = [&](size_t i) {
+    return codes + 2 * (b + std::min(i, count - 1)) * stride;
+  };
+  const uint8_t *k0 = row(0), *k1 = row(1), *k2 = row(2), *k3 = row(3);
+  const int8_t *c0 = code(0), *c1 = code(1), *c2 = code(2), *c3 = code(3);
+  __m512i a00 = _mm512_setzero_si512(), a01 = a00, a02 = a00, a03 = a00;
+  __m512i a10 = a00, a11 = a00, a12 = a00, a13 = a00;
+  __m512i a20 = a00, a21 = a00, a22 = a00, a23 = a00;
+  __m512i a30 = a00, a31 = a00, a32 = a00, a33 = a00;
   for (int j = 0; j < stride; j += 64) {
-    __m512i x[kRows];
-#pragma GCC unroll 4
-    for (size_t i = 0; i < kRows; ++i) x[i] = _mm512_loadu_si512(k[i] + j);
-#pragma GCC unroll 4
-    for (int b = 0; b < Q; ++b) {
-      const __m512i qd = _mm512_loadu_si512(codes + 2 * b * stride + j);
-#pragma GCC unroll 4
-      for (size_t i = 0; i < kRows; ++i) {
-        a[b][i] = _mm512_dpbusd_epi32(a[b][i], x[i], qd);
-      }
-    }
+    const __m512i x0 = _mm512_loadu_si512(k0 + j);
+    const __m512i x1 = _mm512_loadu_si512(k1 + j);
+    const __m512i x2 = _mm512_loadu_si512(k2 + j);
+    const __m512i x3 = _mm512_loadu_si512(k3 + j);
+    Row4(a00, a01, a02, a03, x0, x1, x2, x3, _mm512_loadu_si512(c0 + j));
+    Row4(a10, a11, a12, a13, x0, x1, x2, x3, _mm512_loadu_si512(c1 + j));
+    Row4(a20, a21, a22, a23, x0, x1, x2, x3, _mm512_loadu_si512(c2 + j));
+    Row4(a30, a31, a32, a33, x0, x1, x2, x3, _mm512_loadu_si512(c3 + j));
   }
-  for (int b = 0; b < Q; ++b) {
-    StoreFirst(
-        units + b * rows + r,
-        Int8Units(Sum4(a[b][0], a[b][1], a[b][2], a[b][3]), q[b].offset_d), m);
+  const __m128i sums[kGroup] = {
+      Sum4(a00, a01, a02, a03), Sum4(a10, a11, a12, a13),
+      Sum4(a20, a21, a22, a23), Sum4(a30, a31, a32, a33)};
+  for (size_t i = 0; i < count; ++i) {
+    StoreFirst(units + (b + i) * rows + r,
+               Int8Units(sums[i], q[b + i].offset_d), m);
   }
 }
 
@@ -63,25 +74,9 @@ void DotInt8Batch(const uint8_t* keys, size_t rows, int stride,
   for (size_t r = 0; r < rows; r += kRows) {
     const size_t m = std::min(kRows, rows - r);
     PrefetchRowsAhead(keys, r, stride);
-    size_t b = 0;
-    for (; b + kGroup <= n; b += kGroup) {
-      Group<kGroup>(keys, r, m, rows, stride, codes + 2 * b * stride, q + b,
-                    units + b * rows);
-    }
-    const int8_t* c = codes + 2 * b * stride;
-    float* u = units + b * rows;
-    switch (n - b) {
-      case 3:
-        Group<3>(keys, r, m, rows, stride, c, q + b, u);
-        break;
-      case 2:
-        Group<2>(keys, r, m, rows, stride, c, q + b, u);
-        break;
-      case 1:
-        Group<1>(keys, r, m, rows, stride, c, q + b, u);
-        break;
-      default:
-        break;
+    for (size_t b = 0; b < n; b += kGroup) {
+      Group(keys, r, m, rows, stride, codes, q, b, std::min(kGroup, n - b),
+            units);
     }
   }
 }

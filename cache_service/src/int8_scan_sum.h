@@ -57,6 +57,16 @@ inline void PrefetchRowsAhead(const uint8_t* keys, size_t r, int stride) {
   }
 }
 
+// a += the u8 x s8 dot products of x and q, four bytes per lane, in a's
+// own register. GCC 12 compiles _mm512_dpbusd_epi32 into a copy of the
+// accumulator and the multiply-add into the copy, a move per call; this
+// form updates it where it is (a named variable, not an array element,
+// which GCC would keep in memory).
+__attribute__((target("avx512f,avx512vnni"))) inline void DotAccumulate(
+    __m512i& a, __m512i x, __m512i q) {
+  asm("vpdpbusd %[q], %[x], %[a]" : [a] "+v"(a) : [x] "v"(x), [q] "v"(q));
+}
+
 // Stores lanes [0, m) of v at p (1 <= m <= 4), nothing past them.
 __attribute__((target("avx512f,avx512vl"))) inline void StoreFirst(float* p,
                                                                    __m128 v,
