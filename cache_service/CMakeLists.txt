@@ -18,7 +18,7 @@ add_library(ac_cache
   src/half_scan.cc
   src/half_scan_batch.cc
   src/int8_scan.cc src/int8_scan_batch.cc src/int8_scan_index.cc
-  src/int8_query.cc
+  src/int8_quantize.cc
   src/sqlite_db.cc
   src/sqlite_schema.cc
   src/sqlite_codec.cc

@@ -1,5 +1,5 @@
-// Int8 quantisation, the single-query VNNI kernel and the bound pass (see
-// int8_scan.h for the exactness proof).
+// The single-query VNNI kernel and the bound pass (see int8_scan.h for
+// the exactness proof; the quantisers are in int8_quantize.cc).
 #include "int8_scan.h"
 
 #include <immintrin.h>
@@ -8,15 +8,10 @@
 #include <cmath>
 #include <vector>
 
-#include "int8_round.h"
 #include "int8_scan_sum.h"
 
 namespace actioncache::cache {
 namespace {
-
-using int8::Code;
-using int8::MaxAbs;
-using int8::UpperFloat;
 
 // Eight rows per pass, eight accumulators updated in place (enough
 // independent chains to keep the multiply-adds busy); rows past the end
@@ -145,21 +140,6 @@ bool Supported() {
 bool Int8ScanSupported() {
   static const bool supported = Supported();
   return supported;
-}
-
-Int8KeyInfo QuantizeKey(const float* key, int dim, int stride, uint8_t* out) {
-  const float s = MaxAbs(key, dim) / 127.0f;
-  double err2 = 0, norm2 = 0;
-  for (int j = 0; j < dim; ++j) {
-    const int c = s > 0 ? Code(key[j] / static_cast<double>(s)) : 0;
-    out[j] = static_cast<uint8_t>(c + 128);
-    const double diff = key[j] - static_cast<double>(s) * c;
-    err2 += diff * diff;
-    norm2 += static_cast<double>(key[j]) * key[j];
-  }
-  std::fill(out + dim, out + stride, uint8_t{128});
-  const double err = std::sqrt(err2);
-  return Int8KeyInfo{s, UpperFloat(err), UpperFloat(std::sqrt(norm2) + err)};
 }
 
 void DotInt8(const uint8_t* keys, size_t rows, int stride, const int8_t* codes,

@@ -69,8 +69,15 @@ struct Int8KeyInfo {
 };
 
 // Writes the codes of `key` (dim floats) into out[0..stride) as unsigned
-// bytes c_j + 128 (padding 128, i.e. code 0) and returns s, e_k, n_k.
+// bytes c_j + 128 (padding 128, i.e. code 0) and returns s, e_k, n_k. The
+// residual k_j - s c_j is one fused multiply-add. Eight elements at a
+// time where Int8ScanSupported(), with the same codes as
+// QuantizeKeyScalar and bounds that differ only in the order of their
+// sums.
 Int8KeyInfo QuantizeKey(const float* key, int dim, int stride, uint8_t* out);
+// The same, one element at a time: the reference definition.
+Int8KeyInfo QuantizeKeyScalar(const float* key, int dim, int stride,
+                              uint8_t* out);
 
 // A quantised query, two signed int8 codes per element so that its own
 // rounding can be made 256 times finer than the keys': with

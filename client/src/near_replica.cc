@@ -22,6 +22,21 @@ absl::Status CheckLayout(const cache::ReplicaEntry& e, int key_dim,
   return absl::OkStatus();
 }
 
+// The committed entries of each change of `m`, decoded before the
+// replica's lock is taken, so that lookups wait only for the index itself.
+absl::StatusOr<std::vector<std::vector<cache::ReplicaEntry>>> DecodeCommitted(
+    const v1::NamespaceChanges& m) {
+  std::vector<std::vector<cache::ReplicaEntry>> out(m.changes_size());
+  for (int i = 0; i < m.changes_size(); ++i) {
+    if (!m.changes(i).has_committed()) continue;
+    for (const v1::ReplicaEntry& p : m.changes(i).committed().entries()) {
+      ASSIGN_OR_RETURN(cache::ReplicaEntry e, cache_proto::FromProto(p));
+      out[i].push_back(std::move(e));
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 void NearReplica::SetLayout(int key_dim, int64_t value_size,
@@ -66,6 +81,8 @@ absl::Status NearReplica::AddSnapshotEntries(const v1::NamespaceChanges& m) {
 absl::Status NearReplica::Apply(const v1::NamespaceChanges& m, absl::Time now) {
   const bool in_snapshot = m.snapshot_begin() || incoming_ != nullptr;
   if (in_snapshot) RETURN_IF_ERROR(AddSnapshotEntries(m));
+  ASSIGN_OR_RETURN(const std::vector<std::vector<cache::ReplicaEntry>> entries,
+                   DecodeCommitted(m));
   absl::MutexLock lock(&mu_);
   last_heard_ = now;
   if (in_snapshot && !m.snapshot_end()) return absl::OkStatus();
@@ -84,22 +101,24 @@ absl::Status NearReplica::Apply(const v1::NamespaceChanges& m, absl::Time now) {
   } else if (!synced_ || m.epoch() != cursor_.epoch) {
     return absl::DataLossError("changes of another epoch without a snapshot");
   }
-  for (const v1::NamespaceChange& c : m.changes()) {
+  for (int i = 0; i < m.changes_size(); ++i) {
+    const v1::NamespaceChange& c = m.changes(i);
     if (c.sequence() != cursor_.sequence + 1) {
-      return absl::DataLossError(absl::StrCat(
-          "change ", c.sequence(), " follows ", cursor_.sequence));
+      return absl::DataLossError(
+          absl::StrCat("change ", c.sequence(), " follows ", cursor_.sequence));
     }
-    RETURN_IF_ERROR(ApplyChange(c));
+    RETURN_IF_ERROR(ApplyChange(c, entries[i]));
     cursor_.sequence = c.sequence();
   }
   return absl::OkStatus();
 }
 
-absl::Status NearReplica::ApplyChange(const v1::NamespaceChange& c) {
+absl::Status NearReplica::ApplyChange(
+    const v1::NamespaceChange& c,
+    const std::vector<cache::ReplicaEntry>& entries) {
   switch (c.change_case()) {
     case v1::NamespaceChange::kCommitted:
-      for (const v1::ReplicaEntry& p : c.committed().entries()) {
-        ASSIGN_OR_RETURN(cache::ReplicaEntry e, cache_proto::FromProto(p));
+      for (const cache::ReplicaEntry& e : entries) {
         RETURN_IF_ERROR(CheckLayout(e, key_dim_, value_size_));
         index_->Add(e.id, e.key.data(), e.value.data());
       }
@@ -189,12 +208,11 @@ bool NearReplica::read_only() const {
 bool NearReplica::KnowsEpisodes(
     const std::vector<cache::EpisodeStep>& steps) const {
   absl::ReaderMutexLock lock(&mu_);
-  return std::all_of(steps.begin(), steps.end(),
-                     [this](const cache::EpisodeStep& s)
-                         ABSL_SHARED_LOCKS_REQUIRED(mu_) {
-                           return open_.contains(s.episode_id) ||
-                                  not_open_.contains(s.episode_id);
-                         });
+  return std::all_of(
+      steps.begin(), steps.end(),
+      [this](const cache::EpisodeStep& s) ABSL_SHARED_LOCKS_REQUIRED(mu_) {
+        return open_.contains(s.episode_id) || not_open_.contains(s.episode_id);
+      });
 }
 
 absl::StatusOr<std::vector<cache::LookupResult>> NearReplica::Lookup(

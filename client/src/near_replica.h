@@ -32,7 +32,8 @@ class NearReplica {
  public:
   // The namespace's layout and key space; a change (the namespace was
   // created again otherwise) forgets everything.
-  void SetLayout(int key_dim, int64_t value_size, const std::string& fingerprint);
+  void SetLayout(int key_dim, int64_t value_size,
+                 const std::string& fingerprint);
   // The key space of the copy ("" before the first SetLayout).
   std::string fingerprint() const;
   // Applies one stream message, arrived at `now`. An error (a gap in the
@@ -73,7 +74,9 @@ class NearReplica {
   bool read_only() const;
 
  private:
-  absl::Status ApplyChange(const v1::NamespaceChange& change)
+  // `entries`: the change's committed entries, decoded (DecodeCommitted).
+  absl::Status ApplyChange(const v1::NamespaceChange& change,
+                           const std::vector<cache::ReplicaEntry>& entries)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   absl::Status AddSnapshotEntries(const v1::NamespaceChanges& message);
 

@@ -2,8 +2,8 @@ ac_add_test(common_test SOURCES common_test.cc LIBS ac_common)
 ac_add_test(replacement_policy_test SOURCES replacement_policy_test.cc LIBS ac_cache)
 ac_add_test(flat_index_test SOURCES flat_index_test.cc LIBS ac_cache)
 ac_add_test(int8_scan_test SOURCES int8_scan_test.cc LIBS ac_cache)
-ac_add_test(int8_query_test SOURCES int8_query_test.cc LIBS ac_cache)
-target_include_directories(int8_query_test PRIVATE
+ac_add_test(int8_quantize_test SOURCES int8_quantize_test.cc LIBS ac_cache)
+target_include_directories(int8_quantize_test PRIVATE
                            ${PROJECT_SOURCE_DIR}/cache_service/src)
 ac_add_test(sqlite_store_test SOURCES sqlite_store_test.cc LIBS ac_cache)
 ac_add_test(sqlite_provenance_test SOURCES sqlite_provenance_test.cc LIBS ac_cache)

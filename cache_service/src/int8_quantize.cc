@@ -1,5 +1,6 @@
-// The query's int8 codes and bounds (int8_scan.h): the reference loop and
-// an AVX-512 one that gives the same codes eight elements at a time.
+// The int8 codes and bounds of keys and queries (int8_scan.h): for each, a
+// reference loop and an AVX-512 one that gives the same codes eight
+// elements at a time.
 #include <immintrin.h>
 
 #include <algorithm>
@@ -86,7 +87,58 @@ QuantizeQuery512(const float* query, int dim, int stride, float unit,
                 _mm512_reduce_add_pd(norm2), Total(sum_d), Total(sum_g));
 }
 
+// `s` = MaxAbs(key) / 127. REQUIRES: s > 0, finite.
+__attribute__((target("avx512f,avx512bw,avx512vl,fma"))) Int8KeyInfo
+QuantizeKey512(const float* key, int dim, int stride, float s, uint8_t* out) {
+  const __m512d vs = _mm512_set1_pd(s);
+  const __m256i bias = _mm256_set1_epi32(128);
+  __m512d err2 = _mm512_setzero_pd(), norm2 = err2;
+  for (int j = 0; j < dim; j += 8) {
+    const __mmask8 m = dim - j >= 8
+                           ? __mmask8{0xFF}
+                           : static_cast<__mmask8>((1u << (dim - j)) - 1);
+    const __m512d x = _mm512_cvtps_pd(_mm256_maskz_loadu_ps(m, key + j));
+    const __m512d c = Code512(_mm512_div_pd(x, vs));
+    const __m512d diff = _mm512_fnmadd_pd(vs, c, x);
+    err2 = _mm512_fmadd_pd(diff, diff, err2);
+    norm2 = _mm512_fmadd_pd(x, x, norm2);
+    _mm256_mask_cvtepi32_storeu_epi8(
+        out + j, m, _mm256_add_epi32(_mm512_cvtpd_epi32(c), bias));
+  }
+  std::fill(out + dim, out + stride, uint8_t{128});
+  const double err = std::sqrt(_mm512_reduce_add_pd(err2));
+  return Int8KeyInfo{s, UpperFloat(err),
+                     UpperFloat(std::sqrt(_mm512_reduce_add_pd(norm2)) + err)};
+}
+
 }  // namespace
+
+Int8KeyInfo QuantizeKeyScalar(const float* key, int dim, int stride,
+                              uint8_t* out) {
+  const float s = MaxAbs(key, dim) / 127.0f;
+  double err2 = 0, norm2 = 0;
+  for (int j = 0; j < dim; ++j) {
+    const double x = key[j];
+    const int c = s > 0 ? Code(x / static_cast<double>(s)) : 0;
+    out[j] = static_cast<uint8_t>(c + 128);
+    const double diff = std::fma(-static_cast<double>(s), c, x);
+    err2 += diff * diff;
+    norm2 += x * x;
+  }
+  std::fill(out + dim, out + stride, uint8_t{128});
+  const double err = std::sqrt(err2);
+  return Int8KeyInfo{s, UpperFloat(err), UpperFloat(std::sqrt(norm2) + err)};
+}
+
+Int8KeyInfo QuantizeKey(const float* key, int dim, int stride, uint8_t* out) {
+  if (!Int8ScanSupported()) return QuantizeKeyScalar(key, dim, stride, out);
+  const float top = MaxAbs512(key, dim);
+  const float s = top / 127.0f;
+  if (!(s > 0) || !std::isfinite(top)) {
+    return QuantizeKeyScalar(key, dim, stride, out);
+  }
+  return QuantizeKey512(key, dim, stride, s, out);
+}
 
 Int8Query QuantizeQueryScalar(const float* query, int dim, int stride,
                               int8_t* codes) {

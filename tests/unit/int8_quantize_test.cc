@@ -1,5 +1,6 @@
-// The query quantiser behind the int8 pre-scan (cache_service/src): the
-// eight-wide loop gives the reference loop's codes, and both bounds hold.
+// The key and query quantisers behind the int8 pre-scan
+// (cache_service/src): the eight-wide loops give the reference loops'
+// codes, and their bounds hold.
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -98,6 +99,69 @@ TEST(Int8QueryTest, PaddingIsZeroWhateverTheBufferHeld) {
     EXPECT_EQ(c.codes[stride + j], 0) << j;
   }
   EXPECT_EQ(c.codes[0], 127);
+}
+
+struct CodedKey {
+  Int8KeyInfo info;
+  std::vector<uint8_t> codes;
+};
+
+CodedKey QuantizeK(bool reference, const std::vector<float>& k, int stride) {
+  CodedKey c{{}, std::vector<uint8_t>(stride, uint8_t{7})};
+  const int dim = static_cast<int>(k.size());
+  c.info = reference ? QuantizeKeyScalar(k.data(), dim, stride, c.codes.data())
+                     : QuantizeKey(k.data(), dim, stride, c.codes.data());
+  return c;
+}
+
+// e_k >= ||k - s c|| and n_k >= ||k|| + e_k, in long double.
+void ExpectKeyBoundsHold(const std::vector<float>& k, const CodedKey& c) {
+  long double err2 = 0, norm2 = 0;
+  for (size_t j = 0; j < k.size(); ++j) {
+    const long double code = static_cast<int>(c.codes[j]) - 128;
+    err2 += std::pow(k[j] - static_cast<long double>(c.info.scale) * code, 2);
+    norm2 += static_cast<long double>(k[j]) * k[j];
+  }
+  EXPECT_GE(c.info.err, std::sqrt(err2));
+  EXPECT_GE(c.info.norm, std::sqrt(norm2) + std::sqrt(err2));
+}
+
+TEST(Int8KeyTest, EightWideGivesTheReferenceCodesAtEveryLength) {
+  std::mt19937 rng(11);
+  std::normal_distribution<float> gauss;
+  for (int dim : {1, 7, 8, 9, 15, 16, 17, 63, 64, 65, 500, 512, 1000}) {
+    for (float scale : {1e-3f, 0.05f, 1.0f}) {
+      std::vector<float> k(dim);
+      for (float& x : k) x = scale * gauss(rng);
+      SCOPED_TRACE(testing::Message() << "dim " << dim << " scale " << scale);
+      const int stride = Int8Stride(dim);
+      const CodedKey ref = QuantizeK(true, k, stride);
+      const CodedKey got = QuantizeK(false, k, stride);
+      EXPECT_EQ(got.codes, ref.codes);
+      EXPECT_EQ(got.info.scale, ref.info.scale);
+      EXPECT_NEAR(got.info.err, ref.info.err, 1e-6f * ref.info.err + 1e-12f);
+      EXPECT_NEAR(got.info.norm, ref.info.norm, 1e-6f * ref.info.norm);
+      ExpectKeyBoundsHold(k, ref);
+      ExpectKeyBoundsHold(k, got);
+      for (int j = dim; j < stride; ++j) EXPECT_EQ(got.codes[j], 128) << j;
+    }
+  }
+}
+
+TEST(Int8KeyTest, HalfwayValuesRoundToEvenAndZeroKeysCodeZero) {
+  // max|k| = 127, so s = 1 and k_j = k + 1/2 are ties.
+  std::vector<float> k;
+  for (int c = -127; c < 127; ++c) k.push_back(c + 0.5f);
+  k.push_back(127.0f);
+  const int stride = Int8Stride(static_cast<int>(k.size()));
+  const CodedKey got = QuantizeK(false, k, stride);
+  EXPECT_EQ(got.codes, QuantizeK(true, k, stride).codes);
+  EXPECT_EQ(got.codes[0], -126 + 128);  // -126.5 to even
+  EXPECT_EQ(got.codes[127], 0 + 128);   // 0.5 to even
+  const std::vector<float> zero(20, 0.0f);
+  const CodedKey z = QuantizeK(false, zero, Int8Stride(20));
+  EXPECT_EQ(z.info.scale, 0.0f);
+  for (uint8_t code : z.codes) EXPECT_EQ(code, 128);
 }
 
 }  // namespace
