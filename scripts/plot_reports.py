@@ -5,12 +5,15 @@
 
 Reads replay.csv, t_hit_sweep.csv, capacity_sweep.csv, table1_by_task.csv
 and table1.csv in that folder and writes replay, t_hit_sweep,
-capacity_sweep and table1_by_task there, each as .png and .svg (the SVG
+capacity_sweep, table1_by_task and table1 there, each as .png and .svg (the SVG
 keeps its text as text). A column "X" with a spread has its standard
 deviation over the noise seeds in "X std"; those are drawn as error bars.
 The success rate of Table 1's first row (base NFE 10, no cache) is drawn
-as a dashed reference line on the sweeps. Needs Debian's
-python3-matplotlib (scripts/install_deps.sh).
+as a dashed reference line on the sweeps; the source paper's own figures
+(pi0.5 on VLABench, another task suite and model: its shape, not its
+level, is what this fleet reproduces) are drawn where the paper has them:
+per Table 1 method, and as bands for output and input keys on the T_hit
+sweep. Needs Debian's python3-matplotlib (scripts/install_deps.sh).
 """
 import argparse
 import csv
@@ -33,6 +36,16 @@ plt.rcParams.update({
 
 SR, HIT = "SR %", "hit rate %"
 REFERENCE_STYLE = dict(color="0.35", linestyle="--", linewidth=1.2)
+
+# The ActionCache paper's figures for pi0.5 on VLABench (docs/DESIGN.md):
+# SR % by Table 1 method (NFE 1 after a hit is N_hit = 1, NFE 0 is
+# N_hit = 0), and the SR range of keys from VLM output and input
+# embeddings.
+PAPER = "paper: pi0.5 on VLABench"
+PAPER_SR = {"Base NFE=10": 38.8, "Base NFE=1": 6.8,
+            "ActionCache N_hit=1": 41.0, "ActionCache N_hit=0": 40.9}
+PAPER_KEY_SR = {"encoder outputs": (34.7, 39.7), "encoder inputs": (7.3, 19.7)}
+PAPER_STYLE = dict(color="C3", linestyle="--", linewidth=1.6)
 
 
 def read_csv(folder, name):
@@ -136,12 +149,16 @@ def sr_and_hit(ax, xs, rows, name, color):
              linestyle=":", markerfacecolor="white")
 
 
-def plot_sweep(folder, tables, name, curves, title, xlabel, log_x=False):
-    """SR and hit rate of each (label, xs, rows) curve, with the reference."""
+def plot_sweep(folder, tables, name, curves, title, xlabel, log_x=False,
+               extra=None):
+    """SR and hit rate of each (label, xs, rows) curve, with the reference
+    (and whatever `extra` draws on the axes)."""
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
     for i, (label, xs, rows) in enumerate(curves):
         sr_and_hit(ax, xs, rows, label, f"C{i}")
     reference_line(ax, tables["table1"])
+    if extra:
+        extra(ax)
     if log_x:
         ax.set_xscale("log")
         ax.set_xticks(xs, [f"{x:g}" for x in xs])
@@ -155,13 +172,27 @@ def setting(rows, *columns):
     return ", ".join(f"{c} = {rows[0][c]}" for c in columns) if rows else ""
 
 
+def paper_key_bands(ax, keys):
+    """The paper's SR range for each kind of key on the sweep, as a band."""
+    for i, kind in enumerate(keys):
+        if kind not in PAPER_KEY_SR:
+            continue
+        lo, hi = PAPER_KEY_SR[kind]
+        ax.axhspan(lo, hi, color=f"C{i}", alpha=0.12, lw=0, hatch="//",
+                   label=f"SR, {PAPER}, keys from VLM "
+                         f"{kind.split()[-1]} ({lo:g}-{hi:g})",
+                   gid="paper-" + slug(kind))
+
+
 def plot_t_hit_sweep(folder, tables):
     rows = tables["t_hit_sweep"]
+    by_keys = grouped(rows, "keys")
     curves = [(f"keys from {keys}", [number(r["T_hit"]) for r in group], group)
-              for keys, group in grouped(rows, "keys").items()]
+              for keys, group in by_keys.items()]
     plot_sweep(folder, tables, "t_hit_sweep", curves,
                f"SR and hit rate vs T_hit ({setting(rows, 'N_hit', 'C')})",
-               "T_hit (cosine similarity threshold)")
+               "T_hit (cosine similarity threshold)",
+               extra=lambda ax: paper_key_bands(ax, list(by_keys)))
 
 
 def plot_capacity_sweep(folder, tables):
@@ -199,8 +230,35 @@ def plot_table1_by_task(folder, tables):
     save(fig, ax, folder, "table1_by_task", "task")
 
 
+def paper_sr(method):
+    """The paper's SR for a Table 1 method (near-cache rows as their N_hit)."""
+    return PAPER_SR.get(method.split(",")[0])
+
+
+def plot_table1(folder, tables):
+    rows = tables["table1"]
+    methods = [r["Method"] for r in rows]
+    pairs = [mean_std(r, SR) for r in rows]
+    fig, ax = plt.subplots(figsize=(max(7, 1.2 * len(methods) + 1), 4.8))
+    bars = ax.bar(range(len(methods)), [m for m, _ in pairs], 0.6,
+                  yerr=[s for _, s in pairs], capsize=3, color="C0",
+                  label="SR, this fleet (mean ± std over noise seeds)")
+    tag_error_bars(bars.errorbar, "sr")
+    marked = [(i, paper_sr(m)) for i, m in enumerate(methods)
+              if paper_sr(m) is not None]
+    if marked:
+        ax.hlines([y for _, y in marked], [i - 0.4 for i, _ in marked],
+                  [i + 0.4 for i, _ in marked], label=f"SR, {PAPER}",
+                  gid="paper-sr", **PAPER_STYLE)
+    ax.set_xticks(range(len(methods)), [tick_label(m) for m in methods])
+    ax.grid(axis="x", visible=False)
+    percent_axes(ax, "Success rate per method (Table 1), with the paper's",
+                 "method", "SR (%)")
+    save(fig, ax, folder, "table1")
+
+
 FIGURES = [plot_replay, plot_t_hit_sweep, plot_capacity_sweep,
-           plot_table1_by_task]
+           plot_table1_by_task, plot_table1]
 TABLES = ["replay", "t_hit_sweep", "capacity_sweep", "table1_by_task", "table1"]
 
 

@@ -1,7 +1,8 @@
 """scripts/plot_reports.py on the CSV files the C++ report writer makes
 (write_sample_reports: WriteReports on made-up results): every figure as
 a valid PNG and SVG with its title, axis titles, legend entries, error
-bars and the base policy's reference line. Needs AC_BUILD_DIR (ctest sets
+bars, the base policy's reference line, and the source paper's figures
+where it has them. Needs AC_BUILD_DIR (ctest sets
 it) and matplotlib (scripts/install_deps.sh)."""
 import os
 import subprocess
@@ -42,7 +43,16 @@ EXPECTED = {
                         "press_button", "pick_place", "drawer",
                         "Base NFE=10", "near cache"],
                        ["press-button", "pick-place", "drawer"]),
+    "table1": (["Success rate per method (Table 1), with the paper's",
+                "method", "SR (%)",
+                "SR, this fleet (mean ± std over noise seeds)",
+                "SR, paper: pi0.5 on VLABench", "Base NFE=1", "near cache"],
+               ["sr"]),
 }
+
+# Element ids of the paper's figures, per figure that draws them.
+PAPER_IDS = {"table1": ["paper-sr"],
+             "t_hit_sweep": ["paper-encoder-outputs", "paper-encoder-inputs"]}
 
 
 @pytest.fixture(scope="module")
@@ -82,6 +92,36 @@ def test_figure_is_a_png_and_an_svg_with_labels_and_error_bars(reports, name):
         assert groups.get("errorbars-" + bars, 0) > 0, (name, bars)
     if name in ("t_hit_sweep", "capacity_sweep"):
         assert groups.get("reference-sr", 0) > 0
+    for gid in PAPER_IDS.get(name, []):
+        assert groups.get(gid, 0) > 0, (name, gid)
+    if name == "t_hit_sweep":
+        assert "keys from VLM outputs (34.7-39.7)" in texts_joined
+
+
+def test_the_papers_sr_is_drawn_at_its_value(reports, monkeypatch):
+    """One dashed segment per Table 1 row the paper reports (near-cache
+    rows counted by their N_hit), centred on its bar, at the paper's SR."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("plot_reports", SCRIPT)
+    plot_reports = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(plot_reports)
+    drawn = {}
+    monkeypatch.setattr(plot_reports, "save",
+                        lambda fig, ax, folder, name, *a: drawn.update({name: ax}))
+    tables = {n: plot_reports.read_csv(str(reports), n)
+              for n in plot_reports.TABLES}
+    plot_reports.plot_table1(str(reports), tables)
+    paper = next(c for c in drawn["table1"].collections
+                 if c.get_gid() == "paper-sr")
+    methods = [r["Method"] for r in tables["table1"]]
+    want = {i: plot_reports.PAPER_SR[m.split(",")[0]]
+            for i, m in enumerate(methods)
+            if m.split(",")[0] in plot_reports.PAPER_SR}
+    assert len(want) >= 4  # base NFE 10 and 1, N_hit = 1 and 0
+    got = {round((seg[0][0] + seg[1][0]) / 2): seg[0][1]
+           for seg in paper.get_segments()}
+    assert got == want
+    assert want[methods.index("Base NFE=10")] == 38.8
 
 
 def test_a_missing_table_is_an_error_that_names_it(tmp_path):
