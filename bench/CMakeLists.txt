@@ -15,8 +15,7 @@ if(ACTIONCACHE_BUILD_SERVICES)
     target_link_libraries(cache_lookup_bench PRIVATE faiss)
     target_compile_definitions(cache_lookup_bench PRIVATE AC_BENCH_FAISS)
   endif()
-  find_package(Eigen3 3.4 CONFIG QUIET)
-  if(Eigen3_FOUND)
+  if(Eigen3_FOUND)  # found by the top level where installed
     target_link_libraries(cache_lookup_bench PRIVATE Eigen3::Eigen)
     target_compile_definitions(cache_lookup_bench PRIVATE AC_BENCH_EIGEN)
   endif()
@@ -30,6 +29,10 @@ endif()
 
 add_executable(projection_bench projection_bench.cc)
 target_link_libraries(projection_bench PRIVATE ac_engine absl::flags absl::flags_parse)
+if(Eigen3_FOUND)  # the peer row: Eigen's sparse matrix times h
+  target_link_libraries(projection_bench PRIVATE Eigen3::Eigen)
+  target_compile_definitions(projection_bench PRIVATE AC_BENCH_EIGEN)
+endif()
 
 if(ACTIONCACHE_WITH_TORCH)
   # The engine alone on any model file: builds without gRPC, so also

@@ -4,7 +4,11 @@
 // caches, by 1 and 2 threads).
 //
 // "bytes" is what one projection must read: the stored offsets and their
-// index (memory_bytes) plus h. "GB/s" is bytes / p50.
+// index (memory_bytes) plus h. "GB/s" is bytes / p50. Where Eigen is
+// installed, the same R as an Eigen::SparseMatrix (row-major, float
+// values, int32 indices) times h is timed beside it, one thread, with the
+// largest difference from KeyProjection's key (Eigen sums in its own
+// order; KeyProjection's order is part of the key's definition).
 //
 //   build/bench/projection_bench [--iterations=200] [--stream_mb=512]
 #include <algorithm>
@@ -12,6 +16,10 @@
 #include <cstdio>
 #include <thread>
 #include <vector>
+
+#ifdef AC_BENCH_EIGEN
+#include <Eigen/SparseCore>
+#endif
 
 #include "absl/flags/flag.h"
 #include "absl/flags/parse.h"
@@ -46,9 +54,8 @@ double StreamGBs(const std::vector<uint64_t>& buffer, int threads) {
     const absl::Time start = absl::Now();
     std::vector<std::thread> workers;
     for (int t = 1; t < threads; ++t) {
-      workers.emplace_back([&, t] {
-        sums[t] = SumWords(buffer.data() + t * part, part);
-      });
+      workers.emplace_back(
+          [&, t] { sums[t] = SumWords(buffer.data() + t * part, part); });
     }
     sums[0] = SumWords(buffer.data(), part);
     for (std::thread& w : workers) w.join();
@@ -87,32 +94,79 @@ void BenchProjection(int64_t D, int threads, int iterations,
   const double p50 = ms[ms.size() / 2];
   const double bytes = (*proj)->memory_bytes() + D * sizeof(float);
   const double gbs = bytes / (p50 * 1e-3) / 1e9;
-  std::printf("| %lld | %d (%d used) | %lld | %.1f | %.0f | %.3f | %.3f | "
-              "%.1f | %.0f%% |\n",
-              static_cast<long long>(D), threads, (*proj)->threads_used(),
-              static_cast<long long>((*proj)->nnz()), bytes / 1e6, build_ms,
-              p50, ms[ms.size() * 99 / 100], gbs, 100 * gbs / stream_gbs);
+  std::printf(
+      "| %lld | %d (%d used) | %lld | %.1f | %.0f | %.3f | %.3f | "
+      "%.1f | %.0f%% |\n",
+      static_cast<long long>(D), threads, (*proj)->threads_used(),
+      static_cast<long long>((*proj)->nnz()), bytes / 1e6, build_ms, p50,
+      ms[ms.size() * 99 / 100], gbs, 100 * gbs / stream_gbs);
 }
+
+#ifdef AC_BENCH_EIGEN
+// The peer row: R built from RowColumns as an Eigen sparse matrix, R h.
+void BenchEigenPeer(int64_t D, int iterations) {
+  auto proj = KeyProjection::Create({D, 500, 0.01, 0, 1});
+  if (!proj.ok()) return;
+  const absl::Time t0 = absl::Now();
+  std::vector<Eigen::Triplet<float>> entries;
+  entries.reserve((*proj)->nnz());
+  std::vector<int32_t> plus, minus;
+  for (int r = 0; r < 500; ++r) {
+    (*proj)->RowColumns(r, &plus, &minus);
+    for (int32_t c : plus) entries.emplace_back(r, c, 1.0f);
+    for (int32_t c : minus) entries.emplace_back(r, c, -1.0f);
+  }
+  Eigen::SparseMatrix<float, Eigen::RowMajor, int32_t> R(500, D);
+  R.setFromTriplets(entries.begin(), entries.end());
+  const double build_ms = absl::ToDoubleMilliseconds(absl::Now() - t0);
+  Eigen::VectorXf h(D), k(500), ours(500);
+  for (int64_t j = 0; j < D; ++j) h[j] = std::sin(0.001f * j);
+  std::vector<double> ms;
+  for (int i = 0; i < iterations + 5; ++i) {
+    h[i % D] += 1e-3f;
+    const absl::Time start = absl::Now();
+    k.noalias() = R * h;
+    if (i >= 5) ms.push_back(absl::ToDoubleMilliseconds(absl::Now() - start));
+  }
+  (*proj)->Project(h.data(), ours.data());
+  std::sort(ms.begin(), ms.end());
+  const double bytes =
+      R.nonZeros() * (sizeof(float) + sizeof(int32_t)) + D * sizeof(float);
+  std::printf(
+      "| %lld | Eigen SparseMatrix x h, 1 | %lld | %.1f | %.0f | "
+      "%.3f | %.3f | %.1f | largest difference from KeyProjection "
+      "%.2g |\n",
+      static_cast<long long>(D), static_cast<long long>(R.nonZeros()),
+      bytes / 1e6, build_ms, ms[ms.size() / 2], ms[ms.size() * 99 / 100],
+      bytes / (ms[ms.size() / 2] * 1e-3) / 1e9,
+      (k - ours).cwiseAbs().maxCoeff());
+}
+#endif
 
 }  // namespace
 
 int main(int argc, char** argv) {
   absl::ParseCommandLine(argc, argv);
   const int iterations = absl::GetFlag(FLAGS_iterations);
-  std::vector<uint64_t> buffer(static_cast<size_t>(absl::GetFlag(FLAGS_stream_mb)) << 17,
-                               1);
+  std::vector<uint64_t> buffer(
+      static_cast<size_t>(absl::GetFlag(FLAGS_stream_mb)) << 17, 1);
   const double stream[2] = {StreamGBs(buffer, 1), StreamGBs(buffer, 2)};
   buffer = {};
-  std::printf("streaming read, %d MB: 1 thread %.1f GB/s, 2 threads %.1f "
-              "GB/s\n\n",
-              absl::GetFlag(FLAGS_stream_mb), stream[0], stream[1]);
-  std::printf("| D | threads | nnz | bytes (MB) | build (ms) | p50 (ms) | "
-              "p99 (ms) | GB/s at p50 | share of streaming read |\n"
-              "|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  std::printf(
+      "streaming read, %d MB: 1 thread %.1f GB/s, 2 threads %.1f "
+      "GB/s\n\n",
+      absl::GetFlag(FLAGS_stream_mb), stream[0], stream[1]);
+  std::printf(
+      "| D | threads | nnz | bytes (MB) | build (ms) | p50 (ms) | "
+      "p99 (ms) | GB/s at p50 | share of streaming read |\n"
+      "|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (int64_t D : {int64_t{16384}, int64_t{1982464}}) {
     for (int threads : {1, 2}) {
       BenchProjection(D, threads, iterations, stream[threads - 1]);
     }
+#ifdef AC_BENCH_EIGEN
+    BenchEigenPeer(D, iterations);
+#endif
   }
   return 0;
 }
