@@ -1,4 +1,5 @@
-// Horizontal sums shared by the int8 kernels (internal; int8_scan.h).
+// What the int8 kernels share (internal; int8_scan.h): horizontal sums,
+// the rows' prefetch, the in-place multiply-add and masked stores.
 // Including it also silences, for the rest of the kernel's file, GCC 12's
 // -W(maybe-)uninitialized inside its AVX-512 intrinsics headers (a known
 // false positive).
