@@ -41,9 +41,9 @@ NamespaceState::NamespaceState(const NamespaceInfo& info,
       env_(env),
       counters_(counters),
       index_(info.config.key_dim, info.config.ValueSize()),
+      changes_(NewEpoch(this), kKeptChanges, kKeptChangeBytes),
       policy_(NewReplacementPolicy(info.config.policy,
                                    info.config.policy_seed)),
-      changes_(NewEpoch(this), kKeptChanges, kKeptChangeBytes),
       settings_{info.config.default_t_hit, info.config.read_only,
                 info.config.capacity} {}
 
